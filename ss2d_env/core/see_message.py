@@ -1,0 +1,229 @@
+"""Whole see messages: landmarks, ball, players and lines in rcssserver order.
+
+:func:`see_full` runs the vectorised sensor for K observers, each with its own world
+(shapes (K, 23, ...)) or a shared one, and :func:`message_objects` turns one observer's
+result into the parsed form of ``../shared/data/rcssserver/FORMAT.md`` (``objects[]``);
+:func:`format_see` gives the raw ``(see t ...)`` text.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import ServerParams
+from .sensor import (
+    CLOSE, LINE_NAMES, SEEN, Landmarks, LineSightings, Sightings, default_landmarks,
+    half_cone_rad, see_lines, see_objects,
+)
+
+__all__ = ["SeeBatch", "see_full", "message_objects", "format_see", "fmt_num", "token_text"]
+
+N_OBJECTS = 23  # ball, left_1..11, right_1..11
+
+
+@dataclass
+class SeeBatch:
+    """Sensor output for K observers: landmarks (K, 55), ball (K, 1), players (K, 22), lines."""
+
+    landmarks: Sightings
+    ball: Sightings
+    players: Sightings
+    lines: LineSightings
+    observer_index: np.ndarray  # (K,) 1..22 index into the 23-object order
+
+
+def see_full(
+    params: ServerParams,
+    rng: np.random.Generator,
+    *,
+    observer_index: np.ndarray,
+    pos: np.ndarray,
+    vel: np.ndarray,
+    body: np.ndarray,
+    neck: np.ndarray,
+    view_width: np.ndarray,
+    focus_dist: np.ndarray | None = None,
+    focus_dir: np.ndarray | None = None,
+    gaussian: bool = False,
+    with_landmarks: bool = True,
+    landmarks: Landmarks | None = None,
+) -> SeeBatch:
+    """See everything from K observers.
+
+    Args:
+        observer_index: (K,) object index of each observer (1..22, ball is 0).
+        pos, vel: (23, 2) shared or (K, 23, 2) per-observer true positions [m] / velocities
+            [m/cycle] in the global frame, object order ball, left_1..11, right_1..11.
+        body, neck: (23,) or (K, 23) body (global) and neck (relative) angles [rad].
+        view_width: (K,) 0 narrow, 1 normal, 2 wide.
+        focus_dist, focus_dir: (K,) focus point distance [m] and direction relative to the head
+            [rad]; None = default focus (the observer itself).
+        gaussian: v19 gaussian_see instead of quantisation.
+    """
+    idx = np.asarray(observer_index, dtype=np.int64)
+    k = idx.shape[0]
+    pos = np.asarray(pos, dtype=np.float64)
+    vel = np.asarray(vel, dtype=np.float64)
+    body = np.asarray(body, dtype=np.float64)
+    neck = np.asarray(neck, dtype=np.float64)
+    rows = np.arange(k)
+    if pos.ndim == 2:
+        o_pos, o_vel, o_body, o_neck = pos[idx], vel[idx], body[idx], neck[idx]
+    else:
+        o_pos, o_vel = pos[rows, idx], vel[rows, idx]
+        o_body, o_neck = body[rows, idx], neck[rows, idx]
+    half = half_cone_rad(view_width, params)
+    focus_pos = None
+    if focus_dist is not None and np.any(np.asarray(focus_dist) != 0.0):
+        fd = np.asarray(focus_dist, dtype=np.float64)
+        fa = o_body + o_neck + np.asarray(focus_dir, dtype=np.float64)
+        focus_pos = o_pos + fd[:, None] * np.stack([np.cos(fa), np.sin(fa)], axis=1)
+    lm = landmarks or default_landmarks()
+    common = dict(rng=rng, focus_pos=focus_pos, visible_distance=params.visible_distance)
+    if with_landmarks:
+        s_land = see_objects(
+            o_pos, o_vel, o_body, o_neck, half, lm.pos, None, qstep=params.quantize_step_l,
+            max_length=params.flag_max_observation_length,
+            ident_far=(np.inf, np.inf),
+            chg_far=(params.flag_chg_far_length, params.flag_chg_too_far_length),
+            gaussian=(params.land_dist_noise_rate, params.land_focus_dist_noise_rate) if gaussian else None,
+            **common,
+        )
+    else:
+        s_land = None
+    gauss_m = (params.dist_noise_rate, params.focus_dist_noise_rate) if gaussian else None
+    s_ball = see_objects(
+        o_pos, o_vel, o_body, o_neck, half, pos[..., 0:1, :], vel[..., 0:1, :],
+        qstep=params.quantize_step, max_length=params.ball_max_observation_length,
+        ident_far=(np.inf, np.inf),
+        chg_far=(params.ball_vel_far_length, params.ball_vel_too_far_length),
+        gaussian=gauss_m, **common,
+    )
+    exclude = np.zeros((k, N_OBJECTS - 1), dtype=bool)
+    exclude[rows, idx - 1] = True
+    s_play = see_objects(
+        o_pos, o_vel, o_body, o_neck, half, pos[..., 1:, :], vel[..., 1:, :],
+        qstep=params.quantize_step, max_length=params.player_max_observation_length,
+        ident_far=(params.unum_far_length, params.unum_too_far_length), chg_far=None,
+        gaussian=gauss_m, obj_body=body[..., 1:], obj_neck=neck[..., 1:], exclude=exclude,
+        **common,
+    )
+    lines = see_lines(o_pos, o_body, o_neck, params)
+    return SeeBatch(s_land, s_ball, s_play, lines, idx)
+
+
+def fmt_num(x: float) -> str:
+    """C++ default stream formatting of a double (6 significant digits, ``%g``)."""
+    return "%g" % x
+
+
+def fmt_int(x: float) -> str:
+    """An integer token (directions are printed as ints: never ``-0``)."""
+    return str(int(x))
+
+
+def _num(x: float) -> float | int:
+    """The parsed JSON form of a printed token (integers become ints, -0 becomes 0)."""
+    text = fmt_num(x)
+    value = float(text)
+    if value == 0.0:
+        return 0
+    return int(value) if ("." not in text and "e" not in text) else value
+
+
+def _entry(name, kind, s: Sightings, k, j, *, tokens: bool, extra=None):
+    e = {"name": name, "kind": kind}
+    if extra:
+        e.update(extra)
+    e["dist"] = s.dist[k, j]
+    e["dir"] = s.dir[k, j]
+    if s.chg[k, j]:
+        e["dist_chg"] = s.dist_chg[k, j]
+        e["dir_chg"] = s.dir_chg[k, j]
+    if s.body_dir is not None and s.ident[k, j]:
+        e["body_dir"] = s.body_dir[k, j]
+        e["head_dir"] = s.head_dir[k, j]
+    if not tokens:
+        for key in ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir"):
+            if key in e:
+                e[key] = _num(e[key])
+    return e
+
+
+def message_objects(
+    batch: SeeBatch,
+    k: int,
+    *,
+    team_names: tuple[str, str] = ("TeamA", "TeamB"),
+    goalies: tuple[int, int] = (1, 1),
+    landmarks: Landmarks | None = None,
+    tokens: bool = False,
+) -> list[dict]:
+    """Observer ``k``'s see message as ``objects[]`` (FORMAT.md), in server order.
+
+    With ``tokens`` the numbers are left as doubles (for exact string formatting with
+    :func:`fmt_num`); otherwise they are parsed as a reader of the message would.
+    """
+    lm = landmarks or default_landmarks()
+    out: list[dict] = []
+    if batch.landmarks is not None:
+        s = batch.landmarks
+        for j in np.nonzero(s.kind[k])[0]:
+            if s.kind[k, j] == SEEN:
+                out.append(_entry(lm.names[j], lm.kinds[j], s, k, j, tokens=tokens))
+            else:
+                cname = "G" if lm.kinds[j] == "goal" else "F"
+                out.append(_entry(cname, "close_" + lm.kinds[j], s, k, j, tokens=tokens))
+    s = batch.ball
+    if s.kind[k, 0] == SEEN:
+        out.append(_entry("b", "ball", s, k, 0, tokens=tokens))
+    elif s.kind[k, 0] == CLOSE:
+        out.append(_entry("B", "close_ball", s, k, 0, tokens=tokens))
+    if tokens and s.kind[k, 0]:
+        out[-1]["_slot"] = 0
+    s = batch.players
+    for j in np.nonzero(s.kind[k])[0]:
+        if s.kind[k, j] == CLOSE:
+            out.append(_entry("P", "close_player", s, k, j, tokens=tokens))
+            continue
+        side = 0 if j < 11 else 1
+        unum = j % 11 + 1
+        team = team_names[side]
+        if s.ident[k, j]:
+            goalie = unum == goalies[side]
+            name = f'p "{team}" {unum}' + (" goalie" if goalie else "")
+            extra = {"team": team, "unum": unum}
+            if goalie:
+                extra["goalie"] = True
+        else:
+            name = f'p "{team}"'
+            extra = {"team": team}
+        out.append(_entry(name, "player", s, k, j, tokens=tokens, extra=extra))
+        if tokens:
+            out[-1]["_slot"] = int(j) + 1
+    lines = batch.lines
+    for j in np.nonzero(lines.seen[k])[0]:
+        d, a = lines.dist[k, j], lines.dir[k, j]
+        out.append({"name": LINE_NAMES[j], "kind": "line", "dist": d if tokens else _num(d),
+                    "dir": a if tokens else _num(a)})
+    return out
+
+
+_TOKEN_ORDER = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
+_INT_TOKENS = frozenset(("dir", "body_dir", "head_dir"))
+
+
+def token_text(obj: dict, key: str) -> str:
+    """The printed text of token ``key`` of a :func:`message_objects` entry."""
+    return fmt_int(obj[key]) if key in _INT_TOKENS else fmt_num(obj[key])
+
+
+def format_see(cycle: int, objects: list[dict]) -> str:
+    """The raw ``(see T ((name) dist dir ...) ...)`` text of :func:`message_objects` (tokens=True)."""
+    parts = [f"(see {cycle}"]
+    for o in objects:
+        vals = " ".join(token_text(o, key) for key in _TOKEN_ORDER if key in o)
+        parts.append(f" (({o['name']}) {vals})")
+    return "".join(parts) + ")"

@@ -1,0 +1,367 @@
+"""The rcssserver 19 visual sensor as pure, vectorised numpy functions.
+
+Specification: ``../shared/data/rcssserver/SENSOR_NOTES.md`` sections 2.1-2.6. Everything is
+in the global rcssserver frame (metres, +x towards the right goal, +y "down"); angles are
+radians inside the maths and integer degrees in the tokens, relative to the observer's head
+(``body + neck``), positive towards +y.
+
+Bit-exactness: rcssserver uses glibc's ``log``/``exp``/``atan2``. numpy's SIMD versions differ
+from glibc in the last ulp for a fraction of inputs. Tokens only change when a value lies
+within an ulp of a rounding boundary, so every element whose intermediate lands within 1e-7
+of a boundary is recomputed with :mod:`math` (glibc); ``exp`` of a quantised log is a table
+built with :func:`math.exp`. The result is libm-identical at numpy speed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+
+import numpy as np
+
+from .params import ServerParams
+
+__all__ = [
+    "VIEW_WIDTHS", "VIEW_CONE_DEG", "SEE_PERIOD", "NARROW", "NORMAL", "WIDE",
+    "ABSENT", "SEEN", "CLOSE", "Landmarks", "default_landmarks", "Sightings", "LineSightings",
+    "half_cone_rad", "wrap_rad", "quantize", "see_objects", "see_lines", "observed_distance",
+    "omission_probability",
+]
+
+NARROW, NORMAL, WIDE = 0, 1, 2
+VIEW_WIDTHS = ("narrow", "normal", "wide")
+VIEW_CONE_DEG = (60.0, 120.0, 180.0)  # full cone in synch-see mode (visible_angle 90 x 2/3, 4/3, 2)
+SEE_PERIOD = (1, 2, 3)  # a see every N cycles
+_CONE_FACTOR = (2.0 / 3.0, 4.0 / 3.0, 2.0)
+
+ABSENT, SEEN, CLOSE = 0, 1, 2  # Sightings.kind values; CLOSE = anonymous (B)/(P)/(F)/(G)
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_EPS = 1e-10  # rcssserver adds it before the log
+_FRAGILE = 1e-7  # distance to a rounding boundary below which the glibc path is used
+
+
+_DEG2RAD = _PI / 180.0
+_RAD2DEG = 180.0 / _PI
+
+
+def deg2rad(deg):
+    """Degrees -> radians as rcssserver converts: ``deg * (pi / 180)`` (measured, to the ulp)."""
+    return deg * _DEG2RAD
+
+
+def rad2deg(rad):
+    """Radians -> degrees as rcssserver converts: ``rad * (180 / pi)`` (measured, to the ulp)."""
+    return rad * _RAD2DEG
+
+
+def half_cone_rad(view_width, params: ServerParams | None = None):
+    """Half of the view cone [rad] for view-width index/indices (0 narrow, 1 normal, 2 wide)."""
+    base = deg2rad((params or _DEFAULT_PARAMS).visible_angle)
+    factor = np.asarray(_CONE_FACTOR)[np.asarray(view_width, dtype=np.int64)]
+    return base * factor * 0.5
+
+
+def wrap_rad(a):
+    """Normalise angle(s) to (-pi, pi] (rcssserver's normalize_angle, one wrap)."""
+    a = np.asarray(a, dtype=np.float64)
+    a = np.where(a > _PI, a - _TWO_PI, a)
+    return np.where(a < -_PI, a + _TWO_PI, a)
+
+
+def quantize(v, q):
+    """``rint(v / q) * q``: round half to even, sign of zero kept (numpy rint does both)."""
+    return np.rint(np.asarray(v, dtype=np.float64) / q) * q
+
+
+@lru_cache(maxsize=8)
+def _exp_table(q: float) -> tuple[int, np.ndarray]:
+    """exp(k*q) with glibc for every k a distance in [0, 300] m can quantise to."""
+    lo = int(math.floor(math.log(_EPS) / q)) - 2
+    hi = int(math.ceil(math.log(300.0) / q)) + 2
+    return lo, np.array([math.exp(float(k) * q) for k in range(lo, hi + 1)])
+
+
+def _quantized_log_exp(x: np.ndarray, q: float) -> np.ndarray:
+    """``exp(rint(log(x) / q) * q)`` bit-identical to glibc (x > 0)."""
+    ln = np.log(x)
+    t = ln / q
+    frac = t - np.floor(t)
+    fragile = np.abs(frac - 0.5) < _FRAGILE
+    if fragile.any():
+        idx = np.nonzero(fragile)
+        ln[idx] = [math.log(v) for v in x[idx]]
+        t = ln / q
+    k = np.rint(t)
+    lo, table = _exp_table(q)
+    ki = k.astype(np.int64) - lo
+    if ki.min(initial=0) < 0 or ki.max(initial=0) >= len(table):
+        return np.exp(k * q)  # out of the tabulated range: only for absurd distances
+    return table[ki]
+
+
+def observed_distance(d, f, q):
+    """Quantised distance before the 0.1 m rounding (SENSOR_NOTES 2.3), focus term included.
+
+    ``d``: distance to the object [m]; ``f``: distance from the focus point to the object [m]
+    (``f = d`` with the default focus); ``q``: log-space step (0.1 movables, 0.01 landmarks).
+    """
+    d = np.asarray(d, dtype=np.float64)
+    f = np.asarray(f, dtype=np.float64)
+    qd = _quantized_log_exp(d + _EPS, q)
+    qf = _quantized_log_exp(f + _EPS, q)
+    return np.maximum(0.0, d - ((f - qf) + (d - qd)) / 2.0)
+
+
+def omission_probability(dist, far: float, too_far: float):
+    """P(information dropped) = clamp((D - far) / (too_far - far), 0, 1) on reported D [m]."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = (np.asarray(dist, dtype=np.float64) - far) / (too_far - far)
+    return np.clip(np.nan_to_num(p, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+
+
+def _exact_direction(dx, dy, body, neck, idx):
+    th = np.array([math.atan2(y, x) for y, x in zip(dy[idx], dx[idx])])
+    return wrap_rad(wrap_rad(th - body[idx]) - neck[idx])
+
+
+@dataclass
+class Sightings:
+    """What K observers see of M point objects in one see (arrays of shape (K, M)).
+
+    ``kind``: ABSENT / SEEN / CLOSE. ``dist`` [m] and ``dir`` [deg, integer valued, relative to
+    the head] are set for SEEN and CLOSE. ``ident`` is True where the identity (unum for
+    players) is shown; ``chg`` True where dist_chg [m/cycle] and dir_chg [deg/cycle] are shown;
+    ``body_dir``/``head_dir`` [deg] are set where ``ident`` (players only). Absent values are NaN.
+    """
+
+    kind: np.ndarray
+    dist: np.ndarray
+    dir: np.ndarray
+    dist_chg: np.ndarray
+    dir_chg: np.ndarray
+    ident: np.ndarray
+    chg: np.ndarray
+    body_dir: np.ndarray | None = None
+    head_dir: np.ndarray | None = None
+
+
+def _bcast(a, shape):
+    return np.broadcast_to(np.asarray(a, dtype=np.float64), shape)
+
+
+def see_objects(
+    obs_pos: np.ndarray,
+    obs_vel: np.ndarray,
+    body: np.ndarray,
+    neck: np.ndarray,
+    half_cone: np.ndarray,
+    obj_pos: np.ndarray,
+    obj_vel: np.ndarray | None,
+    *,
+    qstep: float,
+    max_length: float,
+    visible_distance: float,
+    ident_far: tuple[float, float],
+    chg_far: tuple[float, float] | None,
+    rng: np.random.Generator,
+    focus_pos: np.ndarray | None = None,
+    gaussian: tuple[float, float] | None = None,
+    obj_body: np.ndarray | None = None,
+    obj_neck: np.ndarray | None = None,
+    exclude: np.ndarray | None = None,
+) -> Sightings:
+    """See M point objects from K observers (SENSOR_NOTES 2.2-2.6).
+
+    Args:
+        obs_pos, obs_vel: (K, 2) observer position [m] and velocity [m/cycle], global frame.
+        body, neck: (K,) body angle (global) and neck angle (relative to body) [rad].
+        half_cone: (K,) half view cone [rad].
+        obj_pos, obj_vel: (M, 2) or (K, M, 2) object positions / velocities; ``obj_vel`` None
+            means landmarks (zero velocity).
+        qstep: log-space quantisation step (``quantize_step`` or ``quantize_step_l``).
+        max_length: max observation length [m]; visible_distance: anonymous radius [m].
+        ident_far: (far, too_far) lengths for dropping identity (unum) [m].
+        chg_far: (far, too_far) for dropping dist_chg/dir_chg when the identity is *not* the
+            gate (ball, landmarks); None means changes follow identity (players).
+        rng: draws for the omissions and the gaussian noise.
+        focus_pos: (K, 2) focus point [m]; None = the observer (default focus).
+        gaussian: (dist_noise_rate, focus_dist_noise_rate) for v19 gaussian_see, else None.
+        obj_body, obj_neck: (M,) or (K, M) of players [rad] for body_dir/head_dir tokens.
+        exclude: (K, M) bool, objects never reported (the observer itself).
+    """
+    obs_pos = np.asarray(obs_pos, dtype=np.float64)
+    k = obs_pos.shape[0]
+    obj_pos = np.asarray(obj_pos, dtype=np.float64)
+    m = obj_pos.shape[-2]
+    shape = (k, m)
+    dx = obj_pos[..., 0] - obs_pos[:, 0:1]
+    dy = obj_pos[..., 1] - obs_pos[:, 1:2]
+    dx = _bcast(dx, shape)
+    dy = _bcast(dy, shape)
+    d = np.sqrt(dx * dx + dy * dy)
+    body_b = _bcast(np.asarray(body)[:, None], shape)
+    neck_b = _bcast(np.asarray(neck)[:, None], shape)
+    a = wrap_rad(wrap_rad(np.arctan2(dy, dx) - body_b) - neck_b)
+    half = np.asarray(half_cone, dtype=np.float64)[:, None]
+    # glibc atan2 where the token or the cone test sits on a boundary
+    deg = rad2deg(a)
+    frac = deg - np.floor(deg)
+    fragile = (np.abs(frac - 0.5) < _FRAGILE) | (np.abs(np.abs(a) - half) < 1e-9)
+    if fragile.any():
+        idx = np.nonzero(fragile)
+        a = a.copy()
+        a[idx] = _exact_direction(dx, dy, body_b, neck_b, idx)
+        deg = rad2deg(a)
+    in_cone = (np.abs(a) < half) & (d < max_length)
+    close = ~in_cone & (d <= visible_distance)
+    kind = np.where(in_cone, SEEN, np.where(close, CLOSE, ABSENT)).astype(np.int8)
+    if exclude is not None:
+        kind[exclude] = ABSENT
+    visible = kind != ABSENT
+
+    if focus_pos is None:
+        f = d
+    else:
+        focus_pos = np.asarray(focus_pos, dtype=np.float64)
+        fx = obj_pos[..., 0] - focus_pos[:, 0:1]
+        fy = obj_pos[..., 1] - focus_pos[:, 1:2]
+        f = _bcast(np.sqrt(fx * fx + fy * fy), shape)
+
+    if gaussian is None:
+        dist = quantize(observed_distance(d, f, qstep), 0.1)
+    else:
+        sigma = d * gaussian[0] + f * gaussian[1]
+        noisy = np.maximum(0.0, d + sigma * rng.standard_normal(shape))
+        dist = _round_sig6(noisy)
+    dist = np.where(visible, dist, np.nan)
+    direction = np.where(visible, np.rint(deg), np.nan)
+
+    # identity and changes (random omissions on the reported distance)
+    seen = kind == SEEN
+    u = rng.random(shape)
+    ident = seen & ~(u < omission_probability(dist, *ident_far))
+    if chg_far is None:
+        chg = ident.copy()
+    else:
+        u2 = rng.random(shape)
+        chg = seen & ~(u2 < omission_probability(dist, *chg_far))
+
+    obs_vel = np.asarray(obs_vel, dtype=np.float64)
+    if obj_vel is None:
+        # 0.0 - v (not -v): a landmark's relative velocity of a still observer is +0, and the
+        # sign of zero shows in the printed tokens
+        vrx = _bcast(0.0 - obs_vel[:, 0:1], shape)
+        vry = _bcast(0.0 - obs_vel[:, 1:2], shape)
+    else:
+        obj_vel = np.asarray(obj_vel, dtype=np.float64)
+        vrx = _bcast(obj_vel[..., 0] - obs_vel[:, 0:1], shape)
+        vry = _bcast(obj_vel[..., 1] - obs_vel[:, 1:2], shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ex = dx / d
+        ey = dy / d
+        r = vrx * ex + vry * ey
+        w = rad2deg((vry * ex - vrx * ey) / d)
+        if gaussian is None:
+            dist_chg = dist * quantize(r / d, 0.02)
+        else:
+            dist_chg = quantize(r * dist / d, 0.01)
+    dir_chg = np.where(w == 0.0, 0.0, quantize(w, 0.1))
+    zero = d == 0.0
+    dist_chg = np.where(zero, 0.0, dist_chg)
+    dir_chg = np.where(zero, 0.0, dir_chg)
+    dist_chg = np.where(chg, dist_chg, np.nan)
+    dir_chg = np.where(chg, dir_chg, np.nan)
+
+    out = Sightings(kind, dist, direction, dist_chg, dir_chg, ident, chg)
+    if obj_body is not None:
+        ob = _bcast(obj_body, shape)
+        on = _bcast(obj_neck if obj_neck is not None else 0.0, shape)
+        bdir = np.rint(rad2deg(wrap_rad(ob - body_b - neck_b)))
+        hdir = np.rint(rad2deg(wrap_rad(ob + on - body_b - neck_b)))
+        out.body_dir = np.where(ident, bdir, np.nan)
+        out.head_dir = np.where(ident, hdir, np.nan)
+    return out
+
+
+def _round_sig6(x: np.ndarray) -> np.ndarray:
+    """Round to 6 significant digits, as C++ default stream output prints doubles."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mag = np.floor(np.log10(np.abs(x)))
+    mag = np.where(np.isfinite(mag), mag, 0.0)
+    scale = 10.0 ** (5 - mag)
+    return np.rint(x * scale) / scale
+
+
+# ----------------------------------------------------------------------------- lines
+LINE_NAMES = ("l l", "l r", "l t", "l b")
+# outward normal direction of each line [rad]: left (-x), right (+x), top (-y), bottom (+y)
+_LINE_NORMAL = np.array([_PI, 0.0, -_PI / 2.0, _PI / 2.0])
+
+
+@dataclass
+class LineSightings:
+    """Lines seen by K observers: (K, 4) arrays in the order l, r, t, b (``LINE_NAMES``)."""
+
+    seen: np.ndarray
+    dist: np.ndarray
+    dir: np.ndarray
+
+
+def see_lines(obs_pos, body, neck, params: ServerParams | None = None) -> LineSightings:
+    """Pitch lines along the gaze ray (SENSOR_NOTES 2.3): at most 1 inside the pitch, 2 outside."""
+    p = params or _DEFAULT_PARAMS
+    hl, hw = p.pitch_length / 2.0, p.pitch_width / 2.0
+    obs_pos = np.asarray(obs_pos, dtype=np.float64)
+    k = obs_pos.shape[0]
+    head = wrap_rad(np.asarray(body, dtype=np.float64) + np.asarray(neck, dtype=np.float64))
+    ox, oy = obs_pos[:, 0:1], obs_pos[:, 1:2]
+    # signed perpendicular distance from the observer to each line, positive when inside
+    perp = np.concatenate([ox + hl, hl - ox, oy + hw, hw - oy], axis=1)
+    # the normal is taken from the observer towards the line (flipped when outside it)
+    normal = np.where(perp >= 0.0, _LINE_NORMAL[None, :], _LINE_NORMAL[None, :] + _PI)
+    alpha = wrap_rad(normal - head[:, None])  # (K, 4)
+    cos_a = np.cos(alpha)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ray = np.abs(perp) / cos_a  # distance along the gaze ray to the line
+        hx = ox + ray * np.cos(head)[:, None]
+        hy = oy + ray * np.sin(head)[:, None]
+    along = np.concatenate([hy[:, 0:2], hx[:, 2:4]], axis=1)
+    limit = np.array([hw, hw, hl, hl])
+    hits = (np.abs(alpha) < _PI / 2.0) & (np.abs(along) <= limit) & np.isfinite(ray)
+    inside = (np.abs(ox[:, 0]) < hl) & (np.abs(oy[:, 0]) < hw)
+    max_lines = np.where(inside, 1, 2)
+    order = np.cumsum(hits, axis=1)
+    seen = hits & (order <= max_lines[:, None])
+    dist = quantize(_quantized_log_exp(np.abs(ray) + _EPS, p.quantize_step_l), 0.1)
+    deg = rad2deg(alpha)
+    direction = np.where(deg > 0.0, np.rint(deg - 90.0), np.rint(deg + 90.0))
+    del k
+    return LineSightings(seen, np.where(seen, dist, np.nan), np.where(seen, direction, np.nan))
+
+
+# ----------------------------------------------------------------------------- landmarks
+@dataclass(frozen=True)
+class Landmarks:
+    """The 55 rcssserver landmarks (53 flags + 2 goals) in server order, global frame [m]."""
+
+    names: tuple[str, ...]
+    kinds: tuple[str, ...]  # "flag" or "goal"
+    pos: np.ndarray  # (55, 2)
+
+
+@lru_cache(maxsize=1)
+def default_landmarks() -> Landmarks:
+    """The default rcssserver 19 landmark set (shipped as package data)."""
+    text = resources.files("ss2d_env.core").joinpath("data/landmarks.json").read_text("utf-8")
+    rows = sorted(json.loads(text)["landmarks"], key=lambda r: r["server_order"])
+    pos = np.array([[r["x"], r["y"]] for r in rows], dtype=np.float64)
+    pos.setflags(write=False)
+    return Landmarks(tuple(r["name"] for r in rows), tuple(r["kind"] for r in rows), pos)
+
+
+_DEFAULT_PARAMS = ServerParams()

@@ -1,0 +1,356 @@
+"""Check the sensor against recorded rcssserver see messages (``ss2d fidelity``).
+
+Input records follow ``../shared/data/rcssserver/FORMAT.md`` (``raw`` and ``objects`` optional
+for :func:`predict`). :func:`predict_records` produces the project's own message for each
+record's true state; :func:`score_records` compares it with the recorded one token by token.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import json
+import math
+import os
+import re
+from collections import Counter
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .core.params import ServerParams
+from .core.see_message import message_objects, see_full, token_text
+from .core.sensor import VIEW_WIDTHS, deg2rad, omission_probability
+from .io.atomic import atomic_write_text
+
+__all__ = ["read_records", "predict_records", "predict_file", "score_records", "FidelityReport",
+           "parse_raw_see"]
+
+_MODES = ("main", "focus", "gauss")
+TOKEN_CLASSES = ("dist", "dir", "chg", "bodyhead")
+
+
+def _open_text(path: str | os.PathLike[str]) -> io.TextIOBase:
+    path = os.fspath(path)
+    if path.endswith(".gz"):
+        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8")
+    return open(path, encoding="utf-8")
+
+
+def read_records(path: str | os.PathLike[str]) -> Iterator[dict]:
+    """Yield records of a ``.jsonl`` / ``.jsonl.gz`` file; bad lines raise with their number."""
+    try:
+        with _open_text(path) as fh:
+            for lineno, line in enumerate(fh, 1):
+                if not line.strip():
+                    continue
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    raise ValueError(f"{path}:{lineno}: not valid JSON ({exc.msg})") from None
+                _check_record(rec, f"{path}:{lineno}")
+                yield rec
+    except (EOFError, gzip.BadGzipFile, OSError) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise ValueError(f"{path}: corrupt or truncated file ({exc})") from None
+
+
+def _check_record(rec: dict, where: str) -> None:
+    for key in ("id", "run", "observer", "view", "observer_state", "truth"):
+        if key not in rec:
+            raise ValueError(f"{where}: record lacks the field {key!r}")
+    if rec["run"] not in _MODES:
+        raise ValueError(f"{where}: run must be one of {_MODES}, got {rec['run']!r}")
+    if rec["view"].get("width") not in VIEW_WIDTHS:
+        raise ValueError(f"{where}: view.width must be one of {VIEW_WIDTHS}")
+    players = rec["truth"].get("players", [])
+    if len(players) != 22 or "ball" not in rec["truth"]:
+        raise ValueError(f"{where}: truth must hold the ball and 22 players")
+
+
+def _player_index(side: str, unum: int) -> int:
+    return (0 if side == "l" else 11) + int(unum)
+
+
+def _arrays(records: list[dict]):
+    r = len(records)
+    pos = np.zeros((r, 23, 2))
+    vel = np.zeros((r, 23, 2))
+    body = np.zeros((r, 23))
+    neck = np.zeros((r, 23))
+    obs = np.zeros(r, dtype=np.int64)
+    width = np.zeros(r, dtype=np.int64)
+    fdist = np.zeros(r)
+    fdir = np.zeros(r)
+    for i, rec in enumerate(records):
+        b = rec["truth"]["ball"]
+        pos[i, 0] = b["x"], b["y"]
+        vel[i, 0] = b["vx"], b["vy"]
+        for p in rec["truth"]["players"]:
+            j = _player_index(p["side"], p["unum"])
+            pos[i, j] = p["x"], p["y"]
+            vel[i, j] = p["vx"], p["vy"]
+            body[i, j] = deg2rad(p["body_deg"])
+            neck[i, j] = p["neck_rad"]
+        o = rec["observer"]
+        obs[i] = _player_index(o["side"], o["unum"])
+        st = rec["observer_state"]
+        # the observer's own state as recorded (identical to its truth row)
+        pos[i, obs[i]] = st["x"], st["y"]
+        vel[i, obs[i]] = st["vx"], st["vy"]
+        body[i, obs[i]] = deg2rad(st["body_deg"])
+        neck[i, obs[i]] = st["neck_rad"]
+        width[i] = VIEW_WIDTHS.index(rec["view"]["width"])
+        if rec["run"] == "focus":
+            fdist[i] = st.get("focus_dist", 0.0)
+            fdir[i] = st.get("focus_dir_rad", 0.0)
+    return pos, vel, body, neck, obs, width, fdist, fdir
+
+
+def _team_names(records: list[dict]) -> tuple[str, str]:
+    names = {"l": "TeamA", "r": "TeamB"}
+    for rec in records:
+        o = rec["observer"]
+        names[o["side"]] = o.get("team", names[o["side"]])
+    return names["l"], names["r"]
+
+
+def predict_records(records: list[dict], *, params: ServerParams | None = None, seed: int = 0,
+                    tokens: bool = False) -> list[list[dict]]:
+    """The project's see message (``objects[]``) for each record's true state and mode."""
+    params = params or ServerParams()
+    rng = np.random.default_rng(seed)
+    out: list[list[dict] | None] = [None] * len(records)
+    teams = _team_names(records)
+    for mode in _MODES:
+        sel = [i for i, rec in enumerate(records) if rec["run"] == mode]
+        if not sel:
+            continue
+        sub = [records[i] for i in sel]
+        pos, vel, body, neck, obs, width, fdist, fdir = _arrays(sub)
+        batch = see_full(params, rng, observer_index=obs, pos=pos, vel=vel, body=body, neck=neck,
+                         view_width=width, focus_dist=fdist, focus_dir=fdir,
+                         gaussian=(mode == "gauss"))
+        for k, i in enumerate(sel):
+            out[i] = message_objects(batch, k, team_names=teams, tokens=tokens)
+    return out  # type: ignore[return-value]
+
+
+def predict_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *, seed: int = 0,
+                 chunk: int = 2000, params: ServerParams | None = None) -> int:
+    """Write ``{"id", "objects"}`` per record of ``src`` to ``dst`` (atomically); return the count."""
+    lines: list[str] = []
+    buf: list[dict] = []
+    n = 0
+
+    def flush():
+        for rec, objs in zip(buf, predict_records(buf, params=params, seed=seed + n)):
+            lines.append(json.dumps({"id": rec["id"], "objects": objs}))
+        buf.clear()
+
+    for rec in read_records(src):
+        buf.append(rec)
+        if len(buf) >= chunk:
+            flush()
+            n += 1
+    flush()
+    atomic_write_text(dst, "\n".join(lines) + ("\n" if lines else ""))
+    return len(lines)
+
+
+_RAW_OBJ = re.compile(r"\(\(([^()]*)\)([^()]*)\)")
+
+
+def parse_raw_see(raw: str) -> list[tuple[str, list[str]]]:
+    """Split a raw see message into ``(name, [tokens...])`` in message order."""
+    return [(m.group(1), m.group(2).split()) for m in _RAW_OBJ.finditer(raw)]
+
+
+def _token_strings(obj: dict) -> dict[str, str]:
+    keys = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
+    return {k: token_text(obj, k) for k in keys if k in obj}
+
+
+def _recorded_tokens(rec: dict) -> list[tuple[dict, dict[str, str]]]:
+    objs = rec.get("objects")
+    if objs is None:
+        raise ValueError(f"record {rec.get('id')}: no 'objects' to score against")
+    raw = rec.get("raw")
+    if raw:
+        parsed = parse_raw_see(raw)
+        if len(parsed) == len(objs):
+            keys = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
+            out = []
+            for o, (_, toks) in zip(objs, parsed):
+                present = [k for k in keys if k in o]
+                out.append((o, dict(zip(present, toks))))
+            return out
+    return [(o, _token_strings(o)) for o in objs]
+
+
+@dataclass
+class _Tally:
+    match: Counter = field(default_factory=Counter)
+    total: Counter = field(default_factory=Counter)
+    lists_ok: int = 0
+    lists: int = 0
+
+
+@dataclass
+class FidelityReport:
+    """Comparison of predicted and recorded see messages (fractions in [0, 1])."""
+
+    exact: _Tally = field(default_factory=_Tally)
+    other: _Tally = field(default_factory=_Tally)
+    violations: int = 0  # identities shown/omitted where the rules forbid
+    band_players: int = 0  # recorded players with 20 < D < 40
+    band_omitted: int = 0
+    band_expected: float = 0.0
+    gauss_z: list = field(default_factory=list)
+    gauss_dir: Counter = field(default_factory=Counter)
+    mismatches: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        """JSON-ready summary."""
+        out: dict = {}
+        for name, t in (("truth_exact", self.exact), ("other", self.other)):
+            out[name] = {
+                "messages": t.lists,
+                "object_lists": _frac(t.lists_ok, t.lists),
+                **{c: _frac(t.match[c], t.total[c]) for c in TOKEN_CLASSES},
+                "counts": {c: [t.match[c], t.total[c]] for c in TOKEN_CLASSES},
+            }
+        out["identity_violations"] = self.violations
+        out["unum_band_20_40"] = {"players": self.band_players, "omitted": self.band_omitted,
+                                  "expected": round(self.band_expected, 1)}
+        if self.gauss_z:
+            z = np.asarray(self.gauss_z)
+            out["gauss"] = {"n": len(z), "z_sd": float(z.std()), "z_mean": float(z.mean()),
+                            "within_1sd": float((np.abs(z) < 1).mean()),
+                            "dir_exact": _frac(self.gauss_dir["ok"], self.gauss_dir["n"])}
+        out["first_mismatches"] = self.mismatches[:20]
+        return out
+
+
+def _frac(a: int, b: int) -> float | None:
+    return None if b == 0 else a / b
+
+
+def _true_distances(rec: dict) -> dict[int, float]:
+    st = rec["observer_state"]
+    out = {0: math.hypot(rec["truth"]["ball"]["x"] - st["x"], rec["truth"]["ball"]["y"] - st["y"])}
+    for p in rec["truth"]["players"]:
+        out[_player_index(p["side"], p["unum"])] = math.hypot(p["x"] - st["x"], p["y"] - st["y"])
+    return out
+
+
+def score_records(records: Iterable[dict], *, params: ServerParams | None = None, seed: int = 0,
+                  chunk: int = 2000, report: FidelityReport | None = None) -> FidelityReport:
+    """Predict every record and compare with its recorded message."""
+    params = params or ServerParams()
+    rep = report or FidelityReport()
+    buf: list[dict] = []
+    n = 0
+    for rec in records:
+        buf.append(rec)
+        if len(buf) >= chunk:
+            _score_chunk(buf, params, seed + n, rep)
+            buf = []
+            n += 1
+    if buf:
+        _score_chunk(buf, params, seed + n, rep)
+    return rep
+
+
+def _score_chunk(records: list[dict], params: ServerParams, seed: int, rep: FidelityReport) -> None:
+    preds = predict_records(records, params=params, seed=seed, tokens=True)
+    for rec, pred in zip(records, preds):
+        tally = rep.exact if rec.get("truth_exact") else rep.other
+        recorded = _recorded_tokens(rec)
+        tally.lists += 1
+        gauss = rec["run"] == "gauss"
+        same = len(pred) == len(recorded) and all(
+            p["kind"] == r["kind"] and p.get("team") == r.get("team") for p, (r, _) in zip(pred, recorded))
+        if not same:
+            _note(rep, rec, "object_list", [o["name"] for o, _ in recorded], [o["name"] for o in pred])
+            continue
+        tally.lists_ok += 1
+        true_d = _true_distances(rec) if gauss else None
+        pj = _player_slots(pred)
+        for p, (r, rtok) in zip(pred, recorded):
+            ptok = _token_strings(p)
+            if r["kind"] == "player":
+                _check_identity(rep, rec, p, r)
+            if gauss:
+                rep.gauss_dir["n"] += 1
+                rep.gauss_dir["ok"] += ptok["dir"] == rtok["dir"]
+                if r["kind"] in ("player", "ball") and true_d is not None:
+                    j = pj.get(id(p))
+                    if j is not None:
+                        d = true_d[j]
+                        sigma = d * params.dist_noise_rate * 2.0  # default focus: f = d
+                        if sigma > 0:
+                            rep.gauss_z.append((float(rtok["dist"]) - d) / sigma)
+                continue
+            classes = (("dist", ("dist",)), ("dir", ("dir",)), ("chg", ("dist_chg", "dir_chg")),
+                       ("bodyhead", ("body_dir", "head_dir")))
+            for cls, keys in classes:
+                for key in keys:
+                    if key in rtok and key in ptok:
+                        tally.total[cls] += 1
+                        if rtok[key] == ptok[key]:
+                            tally.match[cls] += 1
+                        else:
+                            _note(rep, rec, f"{r['name']}.{key}", rtok[key], ptok[key])
+
+
+def _player_slots(pred: list[dict]) -> dict[int, int]:
+    """Map predicted entries (by id) of ball/players to object indices, in message order."""
+    return {id(o): o["_slot"] for o in pred if "_slot" in o}
+
+
+def _check_identity(rep: FidelityReport, rec: dict, p: dict, r: dict) -> None:
+    d = float(r["dist"])
+    shown = "unum" in r
+    if shown and d >= 40.0 or (not shown and d <= 20.0):
+        rep.violations += 1
+        _note(rep, rec, f"{r['name']}.identity", "shown" if shown else "omitted", f"D={d}")
+    if 20.0 < d < 40.0:
+        rep.band_players += 1
+        rep.band_omitted += not shown
+        rep.band_expected += float(omission_probability(d, 20.0, 40.0))
+
+
+def _note(rep: FidelityReport, rec: dict, what: str, recorded, predicted) -> None:
+    if len(rep.mismatches) < 200:
+        rep.mismatches.append({"id": rec.get("id"), "exact": bool(rec.get("truth_exact")),
+                               "what": what, "recorded": recorded, "predicted": predicted})
+
+
+def format_report(rep: FidelityReport) -> str:
+    """Human-readable table of :class:`FidelityReport`."""
+    d = rep.as_dict()
+    lines = [f"{'':14s}{'messages':>10s}{'lists':>10s}{'dist':>10s}{'dir':>10s}{'chg':>10s}{'body/head':>11s}"]
+    for name in ("truth_exact", "other"):
+        row = d[name]
+        cells = [_pct(row[c]) for c in ("object_lists", "dist", "dir", "chg", "bodyhead")]
+        lines.append(f"{name:14s}{row['messages']:>10d}" + "".join(f"{c:>10s}" for c in cells))
+    band = d["unum_band_20_40"]
+    lines.append(f"unum omitted in 20-40 m: {band['omitted']} of {band['players']} "
+                 f"(expected {band['expected']}); identity rule violations: {d['identity_violations']}")
+    if "gauss" in d:
+        g = d["gauss"]
+        lines.append(f"gaussian_see: n={g['n']} z sd={g['z_sd']:.3f} mean={g['z_mean']:+.3f} "
+                     f"|z|<1 {g['within_1sd']:.3f}; directions exact {_pct(g['dir_exact'])}")
+    if d["first_mismatches"]:
+        lines.append("first mismatches (recorded vs predicted):")
+        for m in d["first_mismatches"][:10]:
+            lines.append(f"  id {m['id']} ({'exact' if m['exact'] else 'log'}) {m['what']}: "
+                         f"{m['recorded']} vs {m['predicted']}")
+    return "\n".join(lines)
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.4f}%"
