@@ -1,0 +1,269 @@
+"""One SS2D match: commands -> physics -> referee -> senses, one 100 ms cycle per ``step``.
+
+No gymnasium/pettingzoo here: the envs drive this core. All randomness flows from one
+``np.random.Generator``. Frames: global rcssserver frame (metres, radians internally).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .commands import CATCH, DASH, KICK, TURN, dash_accel, kick_accel, kickable, turn_amount
+from .field import BALL, N_OBJECTS, Field
+from .params import ServerParams, coerce_config, register_config_type
+from .referee import Referee
+from .see_message import SeeBatch, see_full
+from .sensor import SEE_PERIOD, deg2rad
+from .teams.scripted import STYLES, ScriptedTeam, TeamView
+from .tracker import Tracker
+
+__all__ = ["MatchConfig", "Match", "object_names", "SENSOR_MODES"]
+
+SENSOR_MODES = ("quantize", "gaussian")
+
+
+def object_names() -> list[str]:
+    """The 23 object names in order: ball, left_1..left_11, right_1..right_11."""
+    return ["ball"] + [f"left_{i}" for i in range(1, 12)] + [f"right_{i}" for i in range(1, 12)]
+
+
+@register_config_type
+@dataclass(frozen=True, kw_only=True)
+class MatchConfig:
+    """Match settings. Accepts nested Mappings (spec JSON round trips)."""
+
+    params: ServerParams = field(default_factory=ServerParams)
+    left_team: str = "possession"  # scripted style of the left team
+    right_team: str = "pressing"  # scripted style of the right team
+    team_names: tuple = ("TeamA", "TeamB")
+    sensor_mode: str = "quantize"  # "quantize" (default focus or focus point) or "gaussian"
+    landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
+    max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.params, dict):
+            object.__setattr__(self, "params", ServerParams.from_mapping(self.params))
+        for name in ("left_team", "right_team"):
+            if getattr(self, name) not in STYLES:
+                raise ValueError(f"MatchConfig.{name}: unknown style {getattr(self, name)!r}; known {sorted(STYLES)}")
+        if self.sensor_mode not in SENSOR_MODES:
+            raise ValueError(f"MatchConfig.sensor_mode must be one of {SENSOR_MODES}, got {self.sensor_mode!r}")
+        if len(self.team_names) != 2 or not all(isinstance(t, str) and t for t in self.team_names):
+            raise ValueError("MatchConfig.team_names must be two non-empty strings")
+        if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
+            raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
+
+    @classmethod
+    def coerce(cls, config=None, **overrides) -> MatchConfig:
+        """From a MatchConfig, a Mapping or None, plus keyword overrides."""
+        return coerce_config(cls, config, **overrides)
+
+
+class Match:
+    """A running match. Call :meth:`reset` then :meth:`step` once per cycle."""
+
+    def __init__(self, config: MatchConfig | dict | None = None, *, seed: int | None = None) -> None:
+        self.config = MatchConfig.coerce(config)
+        self.params = self.config.params
+        self.reset(seed)
+
+    # ------------------------------------------------------------------ lifecycle
+    def reset(self, seed: int | None = None, rng: np.random.Generator | None = None) -> None:
+        """A fresh field (new pymunk space), kick-off positions, first senses at cycle 0."""
+        self.rng = rng if rng is not None else np.random.default_rng(seed)
+        p = self.params
+        self.field = Field(p)
+        self.referee = Referee(p)
+        self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
+        self.view_width = np.ones(N_OBJECTS, dtype=np.int64)  # normal (index 0 = ball unused)
+        # the see counter runs before kick-off: random initial phase per player (SENSOR_NOTES 2.1)
+        self.see_counter = self.rng.integers(0, 2, N_OBJECTS)
+        self.focus_dist = np.zeros(N_OBJECTS)
+        self.focus_dir = np.zeros(N_OBJECTS)
+        self.observers = np.arange(1, N_OBJECTS)
+        self.tracker = Tracker(p, self.observers)
+        self.saw = np.zeros(N_OBJECTS, dtype=bool)
+        self.last_see: SeeBatch | None = None
+        self.caught = False
+        self._kick_off(0)
+        self._sense()
+
+    @property
+    def cycle(self) -> int:
+        """Current cycle (0 = the initial kick-off state)."""
+        return self.referee.cycle
+
+    @property
+    def end_cycle(self) -> int:
+        """The cycle at which the match ends."""
+        return self.config.max_cycles or self.params.game_cycles
+
+    @property
+    def done(self) -> bool:
+        """True once the last cycle has been played."""
+        return self.cycle >= self.end_cycle
+
+    def _kick_off(self, side: int) -> None:
+        f = self.field
+        for s, team in enumerate(self.teams):
+            own = team.kickoff_positions()
+            world = own if s == 0 else -own
+            f.pos[1 + 11 * s: 12 + 11 * s] = world
+            f.body[1 + 11 * s: 12 + 11 * s] = 0.0 if s == 0 else np.pi
+        f.vel[:] = 0.0
+        f.pos[BALL] = 0.0
+        # the kicking side's nearest forward stands next to the ball
+        taker = 1 + 11 * side + 9
+        f.pos[taker] = (-0.5, 0.0) if side == 0 else (0.5, 0.0)
+        self.referee._restart("kick_off_" + "lr"[side], side)
+
+    # ------------------------------------------------------------------ one cycle
+    def step(self, view: np.ndarray | None = None, neck: np.ndarray | None = None,
+             focus: np.ndarray | None = None) -> None:
+        """Play one cycle.
+
+        Args:
+            view: (23,) requested view width per object index (0/1/2; -1 = scripted choice).
+            neck: (23,) turn_neck moment [deg] per object index (NaN = scripted choice).
+            focus: (23, 2) change_focus (distance [m], direction [deg] relative to head);
+                NaN rows keep the current focus.
+        """
+        if self.done:
+            raise RuntimeError("the match is over; call reset()")
+        p, f, ref = self.params, self.field, self.referee
+        kind = np.zeros(N_OBJECTS, dtype=np.int8)
+        power = np.zeros(N_OBJECTS)
+        direction = np.zeros(N_OBJECTS)
+        req_view = np.full(N_OBJECTS, -1, dtype=np.int64)
+        neck_moment = np.zeros(N_OBJECTS)
+        set_play = ref.set_play()
+        for s, team in enumerate(self.teams):
+            sl = slice(1 + 11 * s, 12 + 11 * s)
+            tv = self._team_view(s)
+            taker = None
+            if set_play:
+                if ref.restart_side == s:
+                    taker = int(np.argmin(np.hypot(*(tv.mates_pos[1:] - tv.ball_pos).T))) + 1
+                    if ref.play_mode.startswith("free_kick"):
+                        taker = 0
+            can_kick = (not set_play) or ref.restart_side == s
+            k, pw, di = team.decide(tv, self.rng, can_kick=can_kick, set_play_taker=taker,
+                                    can_catch=not set_play)
+            if set_play and ref.restart_side != s:
+                k = np.where(k == KICK, DASH, k)
+            kind[sl], power[sl], direction[sl] = k, pw, di
+            ball_dist = np.hypot(*(f.pos[sl] - f.pos[BALL]).T)
+            rv, nm = team.view_and_neck(ball_dist, np.rad2deg(f.neck[sl]), self.view_width[sl], self.saw[sl])
+            req_view[sl], neck_moment[sl] = rv, nm
+        if view is not None:
+            view = np.asarray(view)
+            ext = view >= 0
+            req_view[ext] = view[ext]
+        if neck is not None:
+            neck = np.asarray(neck, dtype=np.float64)
+            ext = ~np.isnan(neck)
+            neck_moment[ext] = neck[ext]
+        if focus is not None:
+            focus = np.asarray(focus, dtype=np.float64)
+            ext = ~np.isnan(focus[:, 0])
+            half = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[np.where(req_view >= 0, req_view, self.view_width)])
+            self.focus_dist[ext] = np.clip(focus[ext, 0], 0.0, p.max_focus_dist)
+            self.focus_dir[ext] = np.clip(deg2rad(focus[ext, 1]), -half[ext], half[ext])
+        # change_view acts at once (the cone of the next see), the counter is not reset
+        change = req_view >= 0
+        self.view_width[change] = req_view[change]
+        self.view_width[BALL] = 1
+        half_now = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[self.view_width])
+        self.focus_dir = np.clip(self.focus_dir, -half_now, half_now)
+        self._execute(kind, power, direction, neck_moment)
+        ref.cycle += 1
+        if self.caught:
+            self.caught = False
+        event = ref.judge(f.pos, f.vel)
+        if event is not None and event.startswith("goal_"):
+            self._kick_off(0 if event == "goal_r" else 1)
+        if ref.cycle == p.half_cycles and p.nr_normal_halfs > 1:
+            self._kick_off(1)
+        if ref.set_play():
+            ref.clear_opponents(f.pos)
+        if self.done:
+            ref.play_mode = "time_over"
+        self._sense()
+
+    def _team_view(self, side: int) -> TeamView:
+        f = self.field
+        sl = slice(1 + 11 * side, 12 + 11 * side)
+        ol = slice(12, 23) if side == 0 else slice(1, 12)
+        sign = 1.0 if side == 0 else -1.0
+        body = f.body[sl] if side == 0 else _wrap(f.body[sl] + np.pi)
+        return TeamView(f.pos[BALL] * sign, f.vel[BALL] * sign, f.pos[sl] * sign, f.vel[sl] * sign,
+                        body, f.pos[ol] * sign)
+
+    def _execute(self, kind, power, direction, neck_moment) -> None:
+        p, f, rng = self.params, self.field, self.rng
+        # right team commands were decided in its mirrored frame: directions are relative to
+        # the body, so they need no change; only the body itself is mirrored back.
+        accel = np.zeros((N_OBJECTS, 2))
+        speed = np.hypot(f.vel[:, 0], f.vel[:, 1])
+        turn = kind == TURN
+        if turn.any():
+            f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng))
+        dash = kind == DASH
+        if dash.any():
+            accel[dash] = dash_accel(p, f.body[dash], power[dash], direction[dash])
+            f.stamina[dash] = np.maximum(0.0, f.stamina[dash] - np.abs(power[dash]))
+        f.stamina[1:] = np.minimum(p.stamina_max, f.stamina[1:] + p.stamina_inc_max)
+        neck_deg = np.rad2deg(f.neck) + np.clip(neck_moment, p.minneckmoment, p.maxneckmoment)
+        f.neck = np.deg2rad(np.clip(neck_deg, p.minneckang, p.maxneckang))
+        f.neck[BALL] = 0.0
+        dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        for i in np.nonzero((kind == KICK) | (kind == CATCH))[0]:
+            if not kickable(p, dball[i - 1]):
+                continue
+            side = 0 if i < 12 else 1
+            if kind[i] == CATCH:
+                self.referee.goalie_catch(side, f.pos, f.vel, i)
+                self.caught = True
+                continue
+            accel[BALL] += kick_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], power[i],
+                                      direction[i], rng)
+            self.referee.kicked(side)
+        f.step(accel, rng)
+
+    def _sense(self) -> None:
+        """Counters, then a see for every observer whose counter reaches its period."""
+        f = self.field
+        self.tracker.tick()
+        self.tracker.set_self(f.pos, f.vel, f.body)
+        self.see_counter += 1
+        period = np.asarray(SEE_PERIOD)[self.view_width]
+        due = self.see_counter >= period
+        due[BALL] = False
+        self.see_counter[due] = 0
+        self.saw = due
+        obs = np.nonzero(due)[0]
+        if len(obs) == 0:
+            self.last_see = None
+            return
+        batch = see_full(
+            self.params, self.rng, observer_index=obs, pos=f.pos, vel=f.vel, body=f.body, neck=f.neck,
+            view_width=self.view_width[obs], focus_dist=self.focus_dist[obs], focus_dir=self.focus_dir[obs],
+            gaussian=self.config.sensor_mode == "gaussian", with_landmarks=self.config.landmarks,
+        )
+        self.last_see = batch
+        face = f.body[obs] + f.neck[obs]
+        self.tracker.update(batch, f.pos[obs], f.vel[obs], face)
+
+    # ------------------------------------------------------------------ views
+    def true_state(self) -> dict:
+        """Copies of the true state (global frame): pos, vel [m, m/cycle], body, neck [rad]."""
+        f = self.field
+        return {"cycle": self.cycle, "pos": f.pos.copy(), "vel": f.vel.copy(), "body": f.body.copy(),
+                "neck": f.neck.copy(), "view_width": self.view_width.copy(),
+                "play_mode": self.referee.play_mode, "score": tuple(self.referee.score)}
+
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi

@@ -1,0 +1,217 @@
+"""Cheap scripted teams: formation positioning, nearest player chases, dribble/pass/shoot.
+
+Everything is computed in the team's own frame (it attacks +x: the right team's world is
+mirrored, as Google Research Football rotates observations), vectorised over the 11 players.
+Two styles ship: ``possession`` (4-3-3, compact, pass-first) and ``pressing`` (4-4-2, two
+chasers, high line, dribble and shoot early). The view/neck behaviour scans like HELIOS:
+width from the ball distance (``View_Tactical``) and a neck sweeping across the body's range.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..commands import CATCH, DASH, KICK, TURN, kick_power_for, kickable
+from ..params import ServerParams
+
+__all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView"]
+
+# home positions (own frame, attacking +x) for kick-off and open play before the ball shift
+_F433 = np.array([
+    [-50.0, 0.0], [-36.0, -20.0], [-38.0, -7.0], [-38.0, 7.0], [-36.0, 20.0],
+    [-20.0, -12.0], [-22.0, 0.0], [-20.0, 12.0], [-6.0, -22.0], [-4.0, 0.0], [-6.0, 22.0],
+])
+_F442 = np.array([
+    [-50.0, 0.0], [-30.0, -22.0], [-32.0, -8.0], [-32.0, 8.0], [-30.0, 22.0],
+    [-16.0, -24.0], [-18.0, -8.0], [-18.0, 8.0], [-16.0, 24.0], [-3.0, -6.0], [-5.0, 6.0],
+])
+
+
+@dataclass(frozen=True)
+class TeamStyle:
+    """Parameters of a scripted style (metres, degrees, powers in rcssserver units)."""
+
+    name: str
+    formation: tuple
+    ball_follow_x: float = 0.55  # how far the block shifts with the ball along x
+    ball_follow_y: float = 0.35
+    chasers: int = 1  # players that go for the ball
+    shoot_range: float = 22.0  # [m] shoot when closer to the goal centre
+    pass_bias: float = 1.0  # >1 prefers passing, <1 dribbling
+    dribble_speed: float = 0.9  # [m/cycle] ball speed when dribbling
+    dash_power: float = 100.0
+    line_offset: float = 0.0  # [m] defensive line push
+
+
+STYLES = {
+    "possession": TeamStyle("possession", tuple(map(tuple, _F433)), 0.55, 0.35, 1, 20.0, 1.6, 0.8),
+    "pressing": TeamStyle("pressing", tuple(map(tuple, _F442)), 0.65, 0.45, 2, 28.0, 0.6, 1.1,
+                          line_offset=6.0),
+}
+
+
+@dataclass
+class TeamView:
+    """What a team decides from (own frame, attacking +x): positions, velocities, bodies."""
+
+    ball_pos: np.ndarray  # (2,)
+    ball_vel: np.ndarray  # (2,)
+    mates_pos: np.ndarray  # (11, 2)
+    mates_vel: np.ndarray
+    mates_body: np.ndarray  # (11,) [rad]
+    opp_pos: np.ndarray  # (11, 2)
+
+
+class ScriptedTeam:
+    """A scripted team of one :class:`TeamStyle`. ``decide`` fills the team's 11 commands."""
+
+    def __init__(self, style: str | TeamStyle, params: ServerParams) -> None:
+        if isinstance(style, str):
+            if style not in STYLES:
+                raise ValueError(f"unknown team style {style!r}; known: {sorted(STYLES)}")
+            style = STYLES[style]
+        self.style = style
+        self.params = params
+        self.home = np.asarray(style.formation, dtype=np.float64)
+        self._scan_sign = np.ones(11)
+
+    def kickoff_positions(self) -> np.ndarray:
+        """(11, 2) kick-off positions, own frame, all in the own half."""
+        pos = self.home.copy()
+        pos[:, 0] = np.minimum(pos[:, 0] * 0.9, -1.0)
+        return pos
+
+    def targets(self, v: TeamView) -> np.ndarray:
+        """Formation targets (11, 2) shifted with the ball."""
+        s = self.style
+        t = self.home.copy()
+        bx, by = v.ball_pos
+        t[1:, 0] = t[1:, 0] + s.ball_follow_x * (bx + 10.0) + s.line_offset
+        t[1:, 1] = t[1:, 1] * 0.85 + s.ball_follow_y * by
+        # defenders stay behind the ball, forwards not beyond the last opponent + 1 m
+        last_opp = np.partition(v.opp_pos[:, 0], -2)[-2]
+        t[1:5, 0] = np.minimum(t[1:5, 0], bx - 5.0)
+        t[1:, 0] = np.minimum(t[1:, 0], max(last_opp + 1.0, bx + 1.0))
+        t[:, 0] = np.clip(t[:, 0], -50.0, 50.0)
+        t[:, 1] = np.clip(t[:, 1], -32.0, 32.0)
+        # goalie between ball and goal centre
+        gy = np.clip(by * 0.25, -6.0, 6.0)
+        t[0] = (-50.5 + min(3.0, max(0.0, (bx + 40.0) * 0.05)), gy)
+        return t
+
+    def decide(self, v: TeamView, rng: np.random.Generator, *, can_kick: bool = True,
+               set_play_taker: int | None = None, can_catch: bool = True):
+        """Return (kind, power, direction) arrays (11,) in protocol units for this cycle."""
+        p, s = self.params, self.style
+        kind = np.full(11, DASH, dtype=np.int8)
+        power = np.zeros(11)
+        direction = np.zeros(11)
+        target = self.targets(v)
+        rel_ball = v.ball_pos[None, :] - v.mates_pos
+        dball = np.hypot(rel_ball[:, 0], rel_ball[:, 1])
+        # chasers: the nearest outfield players to where the ball will be in a few cycles
+        future = v.ball_pos + v.ball_vel * 3.0
+        dfut = np.hypot(*(future[None, :] - v.mates_pos).T)
+        order = np.argsort(np.where(np.arange(11) == 0, np.inf, dfut))
+        chasers = order[: s.chasers] if set_play_taker is None else np.array([set_play_taker])
+        if set_play_taker is None and dball[0] < 12.0 and v.ball_pos[0] < -36.0 and abs(v.ball_pos[1]) < 20:
+            chasers = np.array([0])  # goalie comes out for balls in its box
+        target[chasers] = future if set_play_taker is None else v.ball_pos
+        power[:] = self._dash_power(target, v)
+        # turn towards targets when the heading error is large
+        rel_t = target - v.mates_pos
+        dist_t = np.hypot(rel_t[:, 0], rel_t[:, 1])
+        want = np.arctan2(rel_t[:, 1], rel_t[:, 0])
+        err = np.rad2deg(_wrap(want - v.mates_body))
+        speed = np.hypot(v.mates_vel[:, 0], v.mates_vel[:, 1])
+        tol = np.where(dist_t < 3.0, 60.0, 20.0)
+        turn = (np.abs(err) > tol) & (dist_t > 0.8)
+        kind[turn] = TURN
+        power[turn] = np.clip(err[turn] * (1.0 + p.inertia_moment * speed[turn]), -180.0, 180.0)
+        idle = (dist_t <= 0.8) & ~turn
+        power[idle] = 0.0
+        # slow down to face the opponent goal when idle
+        if can_kick:
+            can = kickable(p, dball)
+            for i in np.nonzero(can)[0]:
+                if set_play_taker is not None and i != set_play_taker:
+                    continue
+                if i == 0 and can_catch and v.ball_pos[0] < -36.0 and abs(v.ball_pos[1]) < 20.0:
+                    kind[i], power[i] = CATCH, 0.0
+                    direction[i] = np.rad2deg(_wrap(np.arctan2(rel_ball[i, 1], rel_ball[i, 0]) - v.mates_body[i]))
+                    continue
+                kind[i] = KICK
+                power[i], direction[i] = self._kick(i, v, rng)
+        return kind, power, direction
+
+    def _dash_power(self, target: np.ndarray, v: TeamView) -> np.ndarray:
+        d = np.hypot(*(target - v.mates_pos).T)
+        # walk to formation spots, run when far away (gives HELIOS-like speed spread)
+        return np.clip(d * 12.0, 0.0, self.style.dash_power)
+
+    def _kick(self, i: int, v: TeamView, rng: np.random.Generator) -> tuple[float, float]:
+        p, s = self.params, self.style
+        me = v.mates_pos[i]
+        goal = np.array([52.5, 0.0])
+        to_goal = goal - me
+        dgoal = float(np.hypot(*to_goal))
+        opp_d = np.hypot(*(v.opp_pos - me).T)
+        pressed = float(opp_d.min()) < 4.0
+        if dgoal < s.shoot_range:
+            aim = np.array([52.5, rng.choice([-5.5, 5.5])])
+            return self._kick_to(i, v, aim, p.ball_speed_max)
+        # pass candidates: teammates ahead or open
+        best, best_score = None, -np.inf
+        for j in range(1, 11):
+            if j == i:
+                continue
+            tgt = v.mates_pos[j]
+            rel = tgt - me
+            dist = float(np.hypot(*rel))
+            if dist < 5.0 or dist > 35.0:
+                continue
+            # opponents close to the pass line
+            t = np.clip(((v.opp_pos - me) @ rel) / (dist * dist), 0.0, 1.0)
+            closest = np.hypot(*(v.opp_pos - (me + t[:, None] * rel)).T).min()
+            score = (tgt[0] - me[0]) * 0.4 + min(closest, 8.0) * s.pass_bias - dist * 0.05
+            if closest < 2.5:
+                score -= 20.0
+            if score > best_score:
+                best, best_score = j, score
+        if best is not None and (pressed or best_score > 4.0 / s.pass_bias):
+            tgt = v.mates_pos[best] + v.mates_vel[best] * 5.0
+            dist = float(np.hypot(*(tgt - me)))
+            speed = min(p.ball_speed_max, 0.9 + 0.055 * dist)
+            return self._kick_to(i, v, tgt, speed)
+        # dribble towards the goal, away from the nearest opponent
+        away = me - v.opp_pos[int(np.argmin(opp_d))]
+        direc = to_goal / max(dgoal, 1e-6) + 0.4 * away / max(float(np.hypot(*away)), 1e-6)
+        return self._kick_to(i, v, me + direc * 5.0, s.dribble_speed)
+
+    def _kick_to(self, i: int, v: TeamView, target: np.ndarray, speed: float) -> tuple[float, float]:
+        rel = target - v.ball_pos
+        vel = rel / max(float(np.hypot(*rel)), 1e-6) * speed
+        return kick_power_for(self.params, v.mates_pos[i], v.mates_body[i], v.ball_pos, v.ball_vel, vel)
+
+    def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
+                      see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """HELIOS-like looking: (view width request (11,), turn_neck moment (11,) [deg]).
+
+        Width (``View_Tactical``): wide beyond 40 m from the ball, normal beyond 20 m, else
+        narrow. Neck: after each see, swing to the other side of the body so that successive
+        cones tile the body's +-90 deg range (HELIOS scans with a median 58 deg neck move).
+        """
+        req = np.where(ball_dist > 40.0, 2, np.where(ball_dist > 20.0, 1, 0)).astype(np.int8)
+        half = np.asarray((30.0, 60.0, 90.0))[width]
+        amp = np.clip(90.0 - half * 0.5, 30.0, 75.0)
+        self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
+        target = self._scan_sign * amp
+        near = ball_dist < 10.0  # look towards the ball's side when it is close (sync)
+        target = np.where(near, np.clip(target * 0.5, -90, 90), target)
+        return req, np.clip(target - neck_deg, -180.0, 180.0)
+
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
