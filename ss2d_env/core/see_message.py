@@ -30,7 +30,7 @@ class SeeBatch:
     landmarks: Sightings
     ball: Sightings
     players: Sightings
-    lines: LineSightings
+    lines: LineSightings | None
     observer_index: np.ndarray  # (K,) 1..22 index into the 23-object order
 
 
@@ -110,7 +110,7 @@ def see_full(
         gaussian=gauss_m, obj_body=body[..., 1:], obj_neck=neck[..., 1:], exclude=exclude,
         **common,
     )
-    lines = see_lines(o_pos, o_body, o_neck, params)
+    lines = see_lines(o_pos, o_body, o_neck, params) if with_landmarks else None
     return SeeBatch(s_land, s_ball, s_play, lines, idx)
 
 
@@ -204,7 +204,7 @@ def message_objects(
         if tokens:
             out[-1]["_slot"] = int(j) + 1
     lines = batch.lines
-    for j in np.nonzero(lines.seen[k])[0]:
+    for j in (np.nonzero(lines.seen[k])[0] if lines is not None else ()):
         d, a = lines.dist[k, j], lines.dir[k, j]
         out.append({"name": LINE_NAMES[j], "kind": "line", "dist": d if tokens else _num(d),
                     "dir": a if tokens else _num(a)})

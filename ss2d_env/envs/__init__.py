@@ -1,0 +1,1 @@
+"""Gymnasium and PettingZoo fronts over the same Match core."""

@@ -1,0 +1,131 @@
+"""Shared pieces of the two fronts: observation layout, reward, action validation.
+
+Observation of one agent (float32, DESIGN.md section 6), global rcssserver frame:
+``self`` block (``SELF_FEATURES``) then 23 object rows (``OBJECT_FEATURES``) in the order
+ball, left_1..11, right_1..11. Believed values are the tracker's last sightings; a never-seen
+object has zeros with ``pos_count = 1000`` and ``known = 0`` (missing is flagged, not faked).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.match import Match, MatchConfig
+from ..core.params import coerce_config, register_config_type
+
+__all__ = ["SELF_FEATURES", "OBJECT_FEATURES", "EnvConfig", "observe", "weighted_error",
+           "agent_names", "agent_index", "OBS_SIZE", "obs_bounds"]
+
+SELF_FEATURES = ("x", "y", "vx", "vy", "body", "neck", "narrow", "normal", "wide", "saw",
+                 "stamina", "cycle_frac")
+OBJECT_FEATURES = ("x", "y", "vx", "vy", "body", "pos_count", "vel_count", "body_count",
+                   "seen", "ident", "known")
+OBS_SIZE = len(SELF_FEATURES) + 23 * len(OBJECT_FEATURES)
+
+_SELF_HI = np.array([60, 40, 3, 3, np.pi, np.pi / 2, 1, 1, 1, 1, 1, 1], dtype=np.float32)
+_OBJ_HI = np.array([200, 200, 10, 10, np.pi, 1000, 1000, 1000, 1, 1, 1], dtype=np.float32)
+
+
+def obs_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the flat observation vector."""
+    hi = np.concatenate([_SELF_HI, np.tile(_OBJ_HI, 23)])
+    lo = -hi
+    lo[len(SELF_FEATURES):] = np.tile(np.array([-200, -200, -10, -10, -np.pi, 0, 0, 0, 0, 0, 0],
+                                               dtype=np.float32), 23)
+    lo[6:12] = 0.0
+    return lo.astype(np.float32), hi.astype(np.float32)
+
+
+def agent_names() -> list[str]:
+    """PettingZoo agent names: left_1..left_11, right_1..right_11."""
+    return [f"left_{i}" for i in range(1, 12)] + [f"right_{i}" for i in range(1, 12)]
+
+
+def agent_index(name: str) -> int:
+    """Object index (1..22) of an agent name such as ``left_9``."""
+    try:
+        side, unum = name.split("_")
+        unum_i = int(unum)
+        if side not in ("left", "right") or not 1 <= unum_i <= 11:
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"agent must be left_1..left_11 or right_1..right_11, got {name!r}") from None
+    return unum_i + (0 if side == "left" else 11)
+
+
+@register_config_type
+@dataclass(frozen=True, kw_only=True)
+class EnvConfig:
+    """Settings of both fronts (the match settings are nested in ``match``)."""
+
+    match: MatchConfig = MatchConfig(max_cycles=3000)  # episode = one half by default
+    agent: str = "left_9"  # the learner in SS2DVision-v0
+    neck_bins: int = 0  # 0: the scripted neck; N >= 2: the agent picks one of N neck angles
+    ball_weight: float = 2.0  # reward weight of the ball
+    near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
+
+    def __post_init__(self) -> None:
+        if isinstance(self.match, dict):
+            object.__setattr__(self, "match", MatchConfig.coerce(self.match))
+        agent_index(self.agent)
+        if not isinstance(self.neck_bins, int) or self.neck_bins == 1 or self.neck_bins < 0:
+            raise ValueError(f"EnvConfig.neck_bins must be 0 or an int >= 2, got {self.neck_bins!r}")
+        if not (self.ball_weight >= 0 and np.isfinite(self.ball_weight)):
+            raise ValueError("EnvConfig.ball_weight must be a finite number >= 0")
+        if not (self.near_ball_sigma > 0 and np.isfinite(self.near_ball_sigma)):
+            raise ValueError("EnvConfig.near_ball_sigma must be a finite number > 0")
+
+    @classmethod
+    def coerce(cls, config=None, **overrides) -> EnvConfig:
+        """From an EnvConfig, a Mapping (spec JSON) or None, plus keyword overrides."""
+        return coerce_config(cls, config, **overrides)
+
+
+def observe(match: Match, agent: int) -> np.ndarray:
+    """Flat float32 observation of object ``agent`` (1..22)."""
+    f, tr = match.field, match.tracker
+    row = agent - 1  # the tracker holds all 22 observers in object order
+    w = int(match.view_width[agent])
+    own = np.array([f.pos[agent, 0], f.pos[agent, 1], f.vel[agent, 0], f.vel[agent, 1], f.body[agent],
+                    f.neck[agent], w == 0, w == 1, w == 2, match.saw[agent],
+                    f.stamina[agent] / match.params.stamina_max, match.cycle / match.end_cycle],
+                   dtype=np.float64)
+    known = tr.pos_count[row] < 1000
+    objs = np.zeros((23, len(OBJECT_FEATURES)))
+    objs[:, 0:2] = np.where(known[:, None], tr.pos[row], 0.0)
+    objs[:, 2:4] = np.where((tr.vel_count[row] < 1000)[:, None], tr.vel[row], 0.0)
+    objs[:, 4] = np.where(tr.body_count[row] < 1000, tr.body[row], 0.0)
+    objs[:, 5] = tr.pos_count[row]
+    objs[:, 6] = tr.vel_count[row]
+    objs[:, 7] = tr.body_count[row]
+    objs[:, 8] = tr.seen[row]
+    objs[:, 9] = tr.ident[row]
+    objs[:, 10] = known
+    out = np.concatenate([own, objs.ravel()])
+    lo, hi = _BOUNDS
+    return np.clip(out, lo, hi).astype(np.float32)
+
+
+_BOUNDS = obs_bounds()
+
+
+def weighted_error(match: Match, agent: int, believed: np.ndarray, cfg: EnvConfig) -> float:
+    """Weighted mean error [m] of ``believed`` (23, 2) positions against the truth.
+
+    Weights: ball ``cfg.ball_weight``; each other player ``exp(-d^2 / (2 sigma^2))`` with d its
+    true distance to the ball; the agent itself is excluded (its pose is exact).
+    """
+    truth = match.field.pos
+    err = np.hypot(*(believed - truth).T)
+    d_ball = np.hypot(*(truth - truth[0]).T)
+    w = np.exp(-(d_ball ** 2) / (2.0 * cfg.near_ball_sigma ** 2))
+    w[0] = cfg.ball_weight
+    w[agent] = 0.0
+    return float((w * np.minimum(err, 150.0)).sum() / w.sum())
+
+
+def neck_targets(bins: int) -> np.ndarray:
+    """Neck angles [deg, relative to body] of the ``bins`` discrete neck actions."""
+    return np.linspace(-90.0, 90.0, bins)

@@ -1,0 +1,135 @@
+"""PettingZoo ParallelEnv: all 22 players choose view width and neck each cycle."""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+from pettingzoo import ParallelEnv
+
+from ..core.match import Match
+from .common import OBS_SIZE, EnvConfig, agent_index, agent_names, obs_bounds, observe, weighted_error
+
+__all__ = ["SS2DVisionParallelEnv", "parallel_env"]
+
+
+class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
+    """All 22 players look; their bodies are moved by the scripted teams.
+
+    Agents ``left_1..left_11, right_1..right_11``. Action per agent:
+    ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with ``neck`` the wanted neck
+    angle [deg, relative to the body]. Observation and reward per agent as in
+    ``SS2DVision-v0`` (flat float32 Box; minus the weighted error of its beliefs).
+    Episodes truncate after ``match.max_cycles`` cycles.
+    """
+
+    metadata = {"name": "ss2d_vision_parallel_v0", "render_modes": ["rgb_array", "human"],
+                "render_fps": 10}
+
+    def __init__(self, config: EnvConfig | dict | None = None, render_mode: str | None = None,
+                 **overrides: Any) -> None:
+        EzPickle.__init__(self, config, render_mode, **overrides)
+        self.config = EnvConfig.coerce(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self.possible_agents = agent_names()
+        self.agents: list[str] = []
+        self._index = {a: agent_index(a) for a in self.possible_agents}
+        self.match: Match | None = None
+        self._renderer = None
+        self._seed_rng = np.random.default_rng()
+
+    @functools.cache
+    def observation_space(self, agent: str) -> spaces.Box:
+        """Flat float32 Box, same layout as SS2DVision-v0."""
+        lo, hi = obs_bounds()
+        return spaces.Box(lo, hi, shape=(OBS_SIZE,), dtype=np.float32)
+
+    @functools.cache
+    def action_space(self, agent: str) -> spaces.Dict:
+        """View width and wanted neck angle [deg]."""
+        return spaces.Dict({"view_width": spaces.Discrete(3),
+                            "neck": spaces.Box(-90.0, 90.0, shape=(1,), dtype=np.float32)})
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """New match; the same seed gives the same game and observations."""
+        if seed is not None:
+            self._seed_rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(self._seed_rng.integers(2**63))
+        self.match = Match(self.config.match, seed=None)
+        self.match.reset(rng=rng)
+        self.agents = list(self.possible_agents)
+        obs = {a: observe(self.match, self._index[a]) for a in self.agents}
+        return obs, {a: {} for a in self.agents}
+
+    def _parse(self, actions: dict) -> tuple[np.ndarray, np.ndarray]:
+        if not isinstance(actions, dict):
+            raise TypeError(f"actions must be a dict agent -> action, got {type(actions).__name__}")
+        unknown = set(actions) - set(self.agents)
+        if unknown:
+            raise ValueError(f"actions for unknown or finished agents: {sorted(unknown)}")
+        view = np.full(23, -1)
+        neck = np.full(23, np.nan)
+        for agent, act in actions.items():
+            i = self._index[agent]
+            if not isinstance(act, dict) or set(act) != {"view_width", "neck"}:
+                raise ValueError(f"{agent}: action must be a dict with keys 'view_width' and 'neck', got {act!r}")
+            w = np.asarray(act["view_width"])
+            if w.shape not in ((), (1,)) or not np.issubdtype(w.dtype, np.integer) or not 0 <= int(w.reshape(-1)[0]) < 3:
+                raise ValueError(f"{agent}: view_width must be an integer 0/1/2, got {act['view_width']!r}")
+            n = np.asarray(act["neck"], dtype=np.float64).reshape(-1)
+            if n.shape != (1,) or not np.isfinite(n[0]) or not -90.0 <= n[0] <= 90.0:
+                raise ValueError(f"{agent}: neck must be one finite angle in [-90, 90] deg, got {act['neck']!r}")
+            view[i] = int(w.reshape(-1)[0])
+            neck[i] = n[0] - np.rad2deg(self.match.field.neck[i])
+        return view, neck
+
+    def step(self, actions: dict):
+        """One cycle for all agents; agents missing from ``actions`` keep the scripted look."""
+        if self.match is None or not self.agents:
+            raise RuntimeError("call reset() before step()")
+        view, neck = self._parse(actions)
+        self.match.step(view=view, neck=neck)
+        obs, rew, term, trunc, info = {}, {}, {}, {}, {}
+        done = self.match.done
+        state = self.match.true_state()
+        for a in self.agents:
+            i = self._index[a]
+            obs[a] = observe(self.match, i)
+            err = weighted_error(self.match, i, self.match.tracker.pos[i - 1], self.config)
+            rew[a] = -err
+            term[a] = False
+            trunc[a] = done
+            info[a] = {"weighted_error": err, "true_state": state}
+        if done:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return obs, rew, term, trunc, info
+
+    def render(self):
+        """Frame of the field with every agent's cone (believed positions of left_9)."""
+        if self.render_mode is None:
+            return None
+        from .render import FieldRenderer
+
+        if self._renderer is None:
+            self._renderer = FieldRenderer(human=self.render_mode == "human")
+        frame = self._renderer.draw(self.match, agent_index(self.config.agent), all_cones=True)
+        return None if self.render_mode == "human" else frame
+
+    def close(self) -> None:
+        """Release the renderer (idempotent)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(config: EnvConfig | dict | None = None, render_mode: str | None = None,
+                 **overrides: Any) -> SS2DVisionParallelEnv:
+    """The PettingZoo ParallelEnv of all 22 players."""
+    return SS2DVisionParallelEnv(config, render_mode=render_mode, **overrides)

@@ -1,0 +1,147 @@
+"""``SS2DVision-v0``: one player learns where and how wide to look."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..core.match import Match
+from .common import OBS_SIZE, EnvConfig, agent_index, neck_targets, obs_bounds, observe, weighted_error
+
+__all__ = ["SS2DVisionEnv"]
+
+
+class SS2DVisionEnv(gym.Env):
+    """RoboCup SS2D active vision for one player.
+
+    ## Description
+    A full 11 v 11 match of scripted teams (pymunk field, rcssserver 19 movement model) in
+    which one player (default ``left_9``) chooses its view width each cycle, and optionally its
+    neck angle. Its body is moved by its scripted team. It senses with the rcssserver 19 visual
+    sensor (log-quantised distances, identities lost with distance, a see every 1/2/3 cycles for
+    narrow/normal/wide) and keeps a librcsc-style world model with ``pos_count`` per object.
+
+    ## Action Space
+    ``Discrete(3)``: 0 narrow (60 deg, a see every cycle), 1 normal (120 deg, every 2nd), 2 wide
+    (180 deg, every 3rd). With ``neck_bins=N``: ``MultiDiscrete([3, N])``, the second entry
+    picks a neck angle in ``linspace(-90, 90, N)`` degrees relative to the body.
+
+    ## Observation Space
+    ``Box(float32, (265,))``: a self block (x, y, vx, vy, body, neck, view one-hot, saw,
+    stamina, cycle fraction) then 23 rows (ball, left_1..11, right_1..11) of believed x, y, vx,
+    vy, body, pos_count, vel_count, body_count, seen, ident, known. Global rcssserver frame
+    (metres, m/cycle, radians). See ``ss2d_env.envs.common``.
+
+    ## Rewards
+    Minus the weighted mean error [m] of the agent's believed positions (last seen, the
+    tracker's) against the truth: ball weight 2, players ``exp(-d_ball^2 / (2 * 20^2))``.
+    Narrow sees fresh but little; wide sees much but every third cycle only.
+
+    ## Starting State
+    Kick-off positions of both formations; see-counter phases drawn from ``np_random``.
+
+    ## Episode End
+    Truncation after ``match.max_cycles`` cycles (default 3000, one half); no termination.
+
+    ## Arguments
+    | name | default | meaning |
+    | --- | --- | --- |
+    | ``config`` | ``EnvConfig()`` | an :class:`EnvConfig` or a Mapping of its fields |
+    | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
+    | ``**overrides`` | | fields of EnvConfig (e.g. ``agent="left_5"``, ``neck_bins=7``) |
+
+    ## Version History
+    * v0: first release.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+
+    def __init__(self, config: EnvConfig | dict | None = None, render_mode: str | None = None,
+                 **overrides: Any) -> None:
+        self.config = EnvConfig.coerce(config, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        self._agent = agent_index(self.config.agent)
+        if self.config.neck_bins:
+            self.action_space = spaces.MultiDiscrete([3, self.config.neck_bins])
+            self._necks = neck_targets(self.config.neck_bins)
+        else:
+            self.action_space = spaces.Discrete(3)
+        lo, hi = obs_bounds()
+        self.observation_space = spaces.Box(lo, hi, shape=(OBS_SIZE,), dtype=np.float32)
+        self.match: Match | None = None
+        self._renderer = None
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start a new match (a fresh pymunk space) seeded from ``np_random``."""
+        super().reset(seed=seed)
+        self.match = Match(self.config.match, seed=None)
+        self.match.reset(rng=self.np_random)
+        return observe(self.match, self._agent), self._info()
+
+    def _action(self, action) -> tuple[int, float]:
+        if self.config.neck_bins:
+            a = np.asarray(action)
+            if a.shape != (2,) or not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(f"action must be 2 integers [view_width, neck_bin], got {action!r}")
+            width, nb = int(a[0]), int(a[1])
+            if not (0 <= width < 3 and 0 <= nb < self.config.neck_bins):
+                raise ValueError(f"action {action!r} outside MultiDiscrete([3, {self.config.neck_bins}])")
+            return width, float(self._necks[nb])
+        a = np.asarray(action)
+        if a.shape not in ((), (1,)) or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"action must be one integer view width 0/1/2, got {action!r}")
+        width = int(a.reshape(-1)[0])
+        if not 0 <= width < 3:
+            raise ValueError(f"view width must be 0 (narrow), 1 (normal) or 2 (wide), got {width}")
+        return width, float("nan")
+
+    def step(self, action):
+        """Apply the view (and neck) choice, play one cycle, return the Gymnasium 5-tuple."""
+        if self.match is None:
+            raise RuntimeError("call reset() before step()")
+        if self.match.done:
+            raise RuntimeError("episode is over; call reset()")
+        width, neck_target = self._action(action)
+        view = np.full(23, -1)
+        view[self._agent] = width
+        neck = np.full(23, np.nan)
+        if not np.isnan(neck_target):
+            neck[self._agent] = neck_target - np.rad2deg(self.match.field.neck[self._agent])
+        self.match.step(view=view, neck=neck)
+        obs = observe(self.match, self._agent)
+        believed = self.match.tracker.pos[self._agent - 1]
+        err = weighted_error(self.match, self._agent, believed, self.config)
+        truncated = self.match.done
+        if self.render_mode == "human":
+            self.render()
+        return obs, -err, False, truncated, self._info(err)
+
+    def _info(self, err: float | None = None) -> dict:
+        state = self.match.true_state()
+        info = {"true_state": state, "saw": bool(self.match.saw[self._agent])}
+        if err is not None:
+            info["weighted_error"] = err
+        return info
+
+    def render(self):
+        """``rgb_array``: an (H, W, 3) uint8 frame; ``human``: draw in a window."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode")
+            return None
+        from .render import FieldRenderer
+
+        if self._renderer is None:
+            self._renderer = FieldRenderer(human=self.render_mode == "human")
+        frame = self._renderer.draw(self.match, self._agent)
+        return None if self.render_mode == "human" else frame
+
+    def close(self) -> None:
+        """Release the renderer (idempotent)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
