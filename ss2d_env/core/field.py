@@ -79,6 +79,18 @@ class Field:
         radii[BALL] = self.params.ball_size
         self._contact2 = ((radii[:, None] + radii[None, :]) * 1.0001) ** 2
 
+    def __getstate__(self) -> dict:
+        # pymunk spaces pickle (contacts included); the cffi batch buffers do not
+        state = self.__dict__.copy()
+        del state["_buf_out"], state["_buf_in"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._buf_out = pmb.Buffer()
+        self._buf_in = pmb.Buffer()
+        self._buf_in.set_float_buf(self._packed)
+
     def step(self, accel: np.ndarray, rng: np.random.Generator) -> None:
         """Advance one cycle with per-object accelerations ``accel`` (23, 2) [m/cycle^2]."""
         v = self.vel + accel

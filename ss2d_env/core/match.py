@@ -15,7 +15,7 @@ from .field import BALL, N_OBJECTS, Field
 from .params import ServerParams, coerce_config, register_config_type
 from .referee import Referee
 from .see_message import SeeBatch, see_full
-from .sensor import SEE_PERIOD, deg2rad
+from .sensor import advance_see_counter, deg2rad
 from .teams.scripted import STYLES, ScriptedTeam, TeamView
 from .tracker import Tracker
 
@@ -237,11 +237,8 @@ class Match:
         f = self.field
         self.tracker.tick()
         self.tracker.set_self(f.pos, f.vel, f.body)
-        self.see_counter += 1
-        period = np.asarray(SEE_PERIOD)[self.view_width]
-        due = self.see_counter >= period
+        due = advance_see_counter(self.see_counter, self.view_width)
         due[BALL] = False
-        self.see_counter[due] = 0
         self.saw = due
         obs = np.nonzero(due)[0]
         if len(obs) == 0:

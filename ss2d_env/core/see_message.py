@@ -149,6 +149,8 @@ def _entry(name, kind, s: Sightings, k, j, *, tokens: bool, extra=None):
         for key in ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir"):
             if key in e:
                 e[key] = _num(e[key])
+        if "unum" in e:
+            e["unum"] = int(e["unum"])
     return e
 
 
@@ -194,7 +196,7 @@ def message_objects(
         if s.ident[k, j]:
             goalie = unum == goalies[side]
             name = f'p "{team}" {unum}' + (" goalie" if goalie else "")
-            extra = {"team": team, "unum": unum}
+            extra = {"team": team, "unum": int(unum)}
             if goalie:
                 extra["goalie"] = True
         else:

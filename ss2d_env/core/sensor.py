@@ -27,7 +27,7 @@ from .params import ServerParams
 __all__ = [
     "VIEW_WIDTHS", "VIEW_CONE_DEG", "SEE_PERIOD", "NARROW", "NORMAL", "WIDE",
     "ABSENT", "SEEN", "CLOSE", "Landmarks", "default_landmarks", "Sightings", "LineSightings",
-    "half_cone_rad", "wrap_rad", "quantize", "see_objects", "see_lines", "observed_distance",
+    "half_cone_rad", "wrap_rad", "advance_see_counter", "quantize", "see_objects", "see_lines", "observed_distance",
     "omission_probability",
 ]
 
@@ -64,6 +64,18 @@ def half_cone_rad(view_width, params: ServerParams | None = None):
     base = deg2rad((params or _DEFAULT_PARAMS).visible_angle)
     factor = np.asarray(_CONE_FACTOR)[np.asarray(view_width, dtype=np.int64)]
     return base * factor * 0.5
+
+
+def advance_see_counter(counter: np.ndarray, view_width: np.ndarray) -> np.ndarray:
+    """One cycle of the synch-see schedule (SENSOR_NOTES 2.1), in place; returns who sees.
+
+    Every player's counter grows by one; reaching N (1/2/3 for narrow/normal/wide, the width
+    in force now) sends a see and resets it to 0. A width change never resets the counter.
+    """
+    counter += 1
+    due = counter >= np.asarray(SEE_PERIOD)[view_width]
+    counter[due] = 0
+    return due
 
 
 def wrap_rad(a):

@@ -1,0 +1,32 @@
+# ss2d-vision: `make demo` runs the main job, `make test` runs the test suite.
+# Both create .venv and install the project first (CPU PyTorch from the local wheel cache).
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+
+.PHONY: install demo test bench fidelity clean
+
+$(BIN)/ss2d: pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	# torch first, pinned, so that no multi-GB CUDA build is pulled in by stable-baselines3
+	$(BIN)/pip install -q torch==2.13.0
+	$(BIN)/pip install -q -e ".[dev,render,rl]"
+	touch $(BIN)/ss2d
+
+install: $(BIN)/ss2d
+
+demo: install
+	$(BIN)/ss2d demo --cycles 1000 --out out/demo
+
+test: install
+	$(BIN)/python -m pytest -q tests
+
+bench: install
+	$(BIN)/ss2d bench env --profile --json
+
+fidelity: install
+	$(BIN)/ss2d fidelity score ../shared/data/rcssserver/see_public.jsonl.gz
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

@@ -1,0 +1,113 @@
+"""The ``ss2d`` command: a thin dispatcher over library functions.
+
+``ss2d fidelity predict IN OUT`` / ``ss2d fidelity score FILE`` (sensor against rcssserver),
+``ss2d bench env`` (speed), ``ss2d demo`` (a short game: score, sensing statistics, a picture).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["main"]
+
+
+def _fidelity_predict(args) -> int:
+    from .fidelity import predict_file
+
+    n = predict_file(args.input, args.output, seed=args.seed)
+    print(f"wrote {n} predicted see messages to {args.output}")
+    return 0
+
+
+def _fidelity_score(args) -> int:
+    from .fidelity import format_report, read_records, score_records
+
+    rep = score_records(read_records(args.recorded), seed=args.seed)
+    if args.json:
+        print(json.dumps(rep.as_dict()))
+    else:
+        print(format_report(rep))
+    return 0
+
+
+def _bench_env(args) -> int:
+    from .bench import bench_env
+
+    if args.profile:
+        import cProfile
+        import pstats
+
+        from .core.match import Match, MatchConfig
+
+        match = Match(MatchConfig(max_cycles=args.cycles), seed=args.seed)
+        prof = cProfile.Profile()
+        prof.enable()
+        while not match.done:
+            match.step()
+        prof.disable()
+        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+    res = bench_env(cycles=args.cycles, seed=args.seed)
+    print(f"full game (22 observers sensing + tracking): {res['full_game_cycles_per_s']:.0f} cycles/s")
+    print(f"SS2DVision-v0:                               {res['gym_steps_per_s']:.0f} steps/s")
+    print(f"PettingZoo parallel env (22 agents):         {res['parallel_steps_per_s']:.0f} steps/s")
+    if args.json:
+        print(json.dumps(res))
+    return 0
+
+
+def _demo(args) -> int:
+    from .demo import run_demo
+
+    run_demo(cycles=args.cycles, seed=args.seed, out=args.out)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``ss2d``."""
+    parser = argparse.ArgumentParser(prog="ss2d", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    fid = sub.add_parser("fidelity", help="check the sensor against recorded rcssserver see messages")
+    fsub = fid.add_subparsers(dest="action", required=True)
+    p = fsub.add_parser("predict", help="write the project's see message for each record")
+    p.add_argument("input", help="records (.jsonl or .jsonl.gz, FORMAT.md of the rcssserver data)")
+    p.add_argument("output", help="output .jsonl: {id, objects} per record")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random omissions")
+    p.set_defaults(func=_fidelity_predict)
+    p = fsub.add_parser("score", help="predict and compare with the recorded messages")
+    p.add_argument("recorded")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_fidelity_score)
+
+    bench = sub.add_parser("bench", help="speed benchmarks")
+    bsub = bench.add_subparsers(dest="what", required=True)
+    p = bsub.add_parser("env", help="full-game cycles/s and env steps/s")
+    p.add_argument("--cycles", type=int, default=3000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--profile", action="store_true", help="print where the time goes first")
+    p.add_argument("--json", action="store_true", help="last line: one JSON object")
+    p.set_defaults(func=_bench_env)
+
+    p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
+    p.add_argument("--cycles", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="out/demo", help="folder for demo.png and stats.json")
+    p.set_defaults(func=_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``ss2d`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"ss2d: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,20 @@
+"""Shared fixtures: data slices in tests/data, the full recordings when ../shared is present."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).parent
+DATA = HERE / "data"
+SHARED = Path(os.environ.get("SS2D_SHARED_DATA", HERE.parent.parent / "shared" / "data"))
+
+
+def shared_file(*parts: str) -> Path:
+    """A file of ../shared/data, or skip (the slices in tests/data cover the same checks)."""
+    path = SHARED.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"full recording not present: {path}")
+    return path

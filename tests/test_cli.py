@@ -1,0 +1,72 @@
+"""End-to-end smoke runs of the ss2d command on tiny inputs (subprocesses)."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import DATA
+
+
+def ss2d(*args, check=True):
+    return subprocess.run([sys.executable, "-m", "ss2d_env.cli", *args], capture_output=True, text=True,
+                          check=check, timeout=600)
+
+
+def test_fidelity_predict_matches_recorded_objects(tmp_path):
+    src = tmp_path / "in.jsonl"
+    recs = [json.loads(line) for line in gzip.open(DATA / "see_main_slice.jsonl.gz", "rt")][:60]
+    exact = [r for r in recs if r["truth_exact"]]
+    stripped = [{k: v for k, v in r.items() if k not in ("raw", "objects")} for r in recs]
+    src.write_text("\n".join(json.dumps(r) for r in stripped) + "\n")
+    out = tmp_path / "out.jsonl"
+    ss2d("fidelity", "predict", str(src), str(out))
+    pred = {p["id"]: p["objects"] for p in map(json.loads, out.read_text().splitlines())}
+    assert set(pred) == {r["id"] for r in recs}
+    for r in exact:
+        got, want = pred[r["id"]], r["objects"]
+        assert [o["kind"] for o in got] == [o["kind"] for o in want]
+        for g, w in zip(got, want):
+            assert g["dist"] == w["dist"] and g["dir"] == w["dir"]
+
+
+def test_fidelity_score_json():
+    res = ss2d("fidelity", "score", str(DATA / "see_focus_slice.jsonl.gz"), "--json")
+    d = json.loads(res.stdout.strip().splitlines()[-1])
+    assert d["truth_exact"]["object_lists"] == 1.0 and d["truth_exact"]["dist"] == 1.0
+
+
+def test_fidelity_bad_files(tmp_path):
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"id": 1}\n')
+    res = ss2d("fidelity", "score", str(bad), check=False)
+    assert res.returncode == 2 and "lacks the field" in res.stderr
+    trunc = tmp_path / "trunc.jsonl.gz"
+    trunc.write_bytes((DATA / "see_main_slice.jsonl.gz").read_bytes()[:5000])
+    out = tmp_path / "never.jsonl"
+    res = ss2d("fidelity", "predict", str(trunc), str(out), check=False)
+    assert res.returncode == 2 and "corrupt or truncated" in res.stderr
+    assert not out.exists()
+
+
+def test_bench_env_json():
+    res = ss2d("bench", "env", "--cycles", "200", "--json")
+    d = json.loads(res.stdout.strip().splitlines()[-1])
+    for key in ("full_game_cycles_per_s", "gym_steps_per_s", "parallel_steps_per_s"):
+        assert d[key] > 0
+
+
+def test_demo_writes_outputs(tmp_path):
+    ss2d("demo", "--cycles", "120", "--out", str(tmp_path))
+    stats = json.loads((tmp_path / "stats.json").read_text())
+    assert stats["cycles"] == 120 and (tmp_path / "demo.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("args", [["demo", "--cycles", "0"], ["fidelity", "score", "/nonexistent.jsonl"]])
+def test_cli_errors(args):
+    res = ss2d(*args, check=False)
+    assert res.returncode == 2 and "error" in res.stderr

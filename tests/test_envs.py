@@ -1,0 +1,137 @@
+"""Gymnasium / SB3 / PettingZoo API checks, determinism, pickle, spec JSON, render, bad input."""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+import ss2d_env
+from ss2d_env.envs.vision_env import SS2DVisionEnv
+
+SMALL = {"match": {"max_cycles": 260}}
+
+
+def test_gymnasium_check_env_no_warnings():
+    from gymnasium.utils.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make("SS2DVision-v0", config=SMALL).unwrapped)
+        check_env(gym.make("ss2d_env:SS2DVision-v0", config=SMALL, neck_bins=5).unwrapped)
+
+
+def test_sb3_check_env():
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(SS2DVisionEnv(SMALL))
+
+
+def test_parallel_api():
+    parallel_api_test(ss2d_env.parallel_env(match={"max_cycles": 40}), num_cycles=50)
+
+
+def _rollout_gym(seed, n=220):
+    env = gym.make("SS2DVision-v0", config=SMALL)
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out = [obs]
+    rews = []
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        out.append(obs)
+        rews.append(r)
+    return np.array(out), np.array(rews), info["true_state"]["pos"]
+
+
+def test_gym_seeded_determinism_220_steps():
+    a, ra, pa = _rollout_gym(3)
+    b, rb, pb = _rollout_gym(3)
+    c, _, _ = _rollout_gym(4)
+    assert np.array_equal(a, b) and np.array_equal(ra, rb) and np.array_equal(pa, pb)
+    assert not np.array_equal(a, c)
+
+
+def _rollout_par(seed, n=210):
+    env = ss2d_env.parallel_env(match={"max_cycles": 260})
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(0)
+    frames = [np.stack([obs[a] for a in env.possible_agents])]
+    for _ in range(n):
+        acts = {a: {"view_width": int(rng.integers(3)), "neck": rng.uniform(-90, 90, 1).astype(np.float32)}
+                for a in env.agents}
+        obs, rew, term, trunc, info = env.step(acts)
+        frames.append(np.stack([obs[a] for a in env.possible_agents]))
+    return np.array(frames)
+
+
+def test_parallel_seeded_determinism_210_steps():
+    assert np.array_equal(_rollout_par(5), _rollout_par(5))
+    assert not np.array_equal(_rollout_par(5, 20), _rollout_par(6, 20))
+
+
+def test_pickle_and_spec_json_roundtrip():
+    env = gym.make("SS2DVision-v0", config=SMALL, agent="left_5")
+    env.reset(seed=1)
+    env2 = pickle.loads(pickle.dumps(env))
+    assert np.array_equal(env2.step(1)[0], env.step(1)[0])
+    spec = gym.envs.registration.EnvSpec.from_json(env.spec.to_json())
+    env3 = gym.make(spec)
+    assert env3.unwrapped.config == env.unwrapped.config
+    penv = ss2d_env.parallel_env(match={"max_cycles": 30})
+    penv.reset(seed=2)
+    penv2 = pickle.loads(pickle.dumps(penv))
+    penv2.reset(seed=2)
+    o1, _ = penv.reset(seed=2)
+    o2, _ = penv2.reset(seed=2)
+    assert all(np.array_equal(o1[a], o2[a]) for a in o1)
+
+
+def test_render_rgb_array():
+    env = gym.make("SS2DVision-v0", config=SMALL, render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 10  # not a blank image
+    env.close()
+    env.close()
+
+
+@pytest.mark.parametrize("bad", [3, -1, 1.5, np.array([1, 2]), "wide", np.nan])
+def test_bad_gym_actions(bad):
+    env = gym.make("SS2DVision-v0", config=SMALL, disable_env_checker=True)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="view width|integer"):
+        env.step(bad)
+
+
+def test_bad_parallel_actions():
+    env = ss2d_env.parallel_env(match={"max_cycles": 30})
+    env.reset(seed=0)
+    good = {"view_width": 1, "neck": np.zeros(1, np.float32)}
+    for bad, msg in (({"view_width": 5, "neck": np.zeros(1)}, "view_width"),
+                     ({"view_width": 1, "neck": np.array([np.nan])}, "neck"),
+                     ({"view_width": 1, "neck": np.zeros(2)}, "neck"),
+                     ({"view_width": 1}, "keys")):
+        with pytest.raises(ValueError, match=msg):
+            env.step({"left_1": bad, "left_2": good})
+    with pytest.raises(ValueError, match="unknown"):
+        env.step({"left_12": good})
+
+
+def test_view_width_changes_see_rate():
+    rates = []
+    for w in (0, 1, 2):
+        env = gym.make("SS2DVision-v0", config=SMALL, disable_env_checker=True)
+        env.reset(seed=0)
+        saw = [env.step(w)[4]["saw"] for _ in range(60)]
+        rates.append(np.mean(saw[3:]))
+    assert rates[0] == 1.0 and abs(rates[1] - 0.5) < 0.03 and abs(rates[2] - 1 / 3) < 0.03

@@ -1,0 +1,63 @@
+"""The match core: physics limits, referee, tracker counters, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ss2d_env.core.match import Match, MatchConfig
+
+
+def test_game_plays_and_obeys_limits():
+    m = Match(MatchConfig(max_cycles=1500), seed=7)
+    prev = m.field.pos.copy()
+    max_player, max_ball = 0.0, 0.0
+    modes = set()
+    while not m.done:
+        m.step()
+        disp = np.hypot(*(m.field.pos - prev).T)
+        if m.referee.play_mode == "play_on":
+            max_player = max(max_player, disp[1:].max())
+            max_ball = max(max_ball, disp[0])
+        prev = m.field.pos.copy()
+        modes.add(m.referee.play_mode)
+        assert np.hypot(*m.field.vel[1:].T).max() <= 1.05 * 1.1 * 0.4 + 1e-9
+    # speed cap 1.05 plus at most 10% noise; ball cap 3.0 plus 5%
+    assert max_player <= 1.05 * 1.1 + 1e-6 and max_ball <= 3.0 * 1.05 + 0.35
+    assert "play_on" in modes and len(modes) >= 2
+    assert m.referee.play_mode == "time_over"
+    # the ball moved: it is football, not a still life
+    assert np.hypot(*m.field.pos[0]) > 0.0 or sum(m.referee.score) > 0
+
+
+def test_same_seed_same_game():
+    def run(seed):
+        m = Match(MatchConfig(max_cycles=300), seed=seed)
+        while not m.done:
+            m.step()
+        return m.field.pos.copy(), m.tracker.pos_count.copy()
+
+    a, b, c = run(1), run(1), run(2)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_pos_count_grows_when_unseen_and_resets_when_seen():
+    m = Match(MatchConfig(max_cycles=200), seed=0)
+    for _ in range(50):
+        before = m.tracker.pos_count.copy()
+        m.step()
+        after = m.tracker.pos_count
+        seen = m.tracker.seen
+        assert (after[seen] == 0).all()
+        unseen = ~seen & (before < 1000)
+        r = np.arange(22)
+        unseen[r, r + 1] = False  # own slot: exact self pose
+        assert (after[unseen] == before[unseen] + 1).all()
+    assert (m.tracker.pos_count < 1000).mean() > 0.5
+
+
+def test_gaussian_and_landmark_modes_run():
+    m = Match(MatchConfig(max_cycles=20, sensor_mode="gaussian", landmarks=True), seed=0)
+    while not m.done:
+        m.step()
+    assert m.last_see is None or m.last_see.landmarks is not None
