@@ -32,6 +32,7 @@ class SeeBatch:
     players: Sightings
     lines: LineSightings | None
     observer_index: np.ndarray  # (K,) 1..22 index into the 23-object order
+    movables: Sightings | None = None  # (K, 23): ball and players together (ball, players are views)
 
 
 def see_full(
@@ -94,24 +95,48 @@ def see_full(
     else:
         s_land = None
     gauss_m = (params.dist_noise_rate, params.focus_dist_noise_rate) if gaussian else None
-    s_ball = see_objects(
-        o_pos, o_vel, o_body, o_neck, half, pos[..., 0:1, :], vel[..., 0:1, :],
-        qstep=params.quantize_step, max_length=params.ball_max_observation_length,
-        ident_far=(np.inf, np.inf),
-        chg_far=(params.ball_vel_far_length, params.ball_vel_too_far_length),
-        gaussian=gauss_m, **common,
+    # ball and players in one call: the ball always shows its "identity", its changes follow
+    # ball_vel_far/too_far; a player's unum, changes and body/head follow unum_far/too_far
+    exclude = np.zeros((k, N_OBJECTS), dtype=bool)
+    exclude[rows, idx] = True
+    s_all = see_objects(
+        o_pos, o_vel, o_body, o_neck, half, pos, vel,
+        qstep=params.quantize_step, max_length=_max_lengths(params),
+        ident_far=_ident_lengths(params), chg_far=_ball_chg_lengths(params),
+        chg_follows_ident=_CHG_FOLLOWS, gaussian=gauss_m, obj_body=body, obj_neck=neck,
+        exclude=exclude, **common,
     )
-    exclude = np.zeros((k, N_OBJECTS - 1), dtype=bool)
-    exclude[rows, idx - 1] = True
-    s_play = see_objects(
-        o_pos, o_vel, o_body, o_neck, half, pos[..., 1:, :], vel[..., 1:, :],
-        qstep=params.quantize_step, max_length=params.player_max_observation_length,
-        ident_far=(params.unum_far_length, params.unum_too_far_length), chg_far=None,
-        gaussian=gauss_m, obj_body=body[..., 1:], obj_neck=neck[..., 1:], exclude=exclude,
-        **common,
-    )
+    s_all.body_dir[:, 0] = np.nan
+    s_all.head_dir[:, 0] = np.nan
+    s_ball = _slice(s_all, slice(0, 1))
+    s_play = _slice(s_all, slice(1, None))
     lines = see_lines(o_pos, o_body, o_neck, params) if with_landmarks else None
-    return SeeBatch(s_land, s_ball, s_play, lines, idx)
+    return SeeBatch(s_land, s_ball, s_play, lines, idx, s_all)
+
+
+_CHG_FOLLOWS = np.r_[False, np.ones(N_OBJECTS - 1, dtype=bool)]
+
+
+def _max_lengths(p: ServerParams) -> np.ndarray:
+    out = np.full(N_OBJECTS, p.player_max_observation_length)
+    out[0] = p.ball_max_observation_length
+    return out
+
+
+def _ident_lengths(p: ServerParams):
+    far = np.full(N_OBJECTS, p.unum_far_length)
+    too = np.full(N_OBJECTS, p.unum_too_far_length)
+    far[0] = too[0] = np.inf
+    return far, too
+
+
+def _ball_chg_lengths(p: ServerParams):
+    return p.ball_vel_far_length, p.ball_vel_too_far_length
+
+
+def _slice(s: Sightings, sl: slice) -> Sightings:
+    return Sightings(s.kind[:, sl], s.dist[:, sl], s.dir[:, sl], s.dist_chg[:, sl], s.dir_chg[:, sl],
+                     s.ident[:, sl], s.chg[:, sl], s.body_dir[:, sl], s.head_dir[:, sl])
 
 
 def fmt_num(x: float) -> str:
@@ -142,7 +167,7 @@ def _entry(name, kind, s: Sightings, k, j, *, tokens: bool, extra=None):
     if s.chg[k, j]:
         e["dist_chg"] = s.dist_chg[k, j]
         e["dir_chg"] = s.dir_chg[k, j]
-    if s.body_dir is not None and s.ident[k, j]:
+    if s.body_dir is not None and s.ident[k, j] and not np.isnan(s.body_dir[k, j]):
         e["body_dir"] = s.body_dir[k, j]
         e["head_dir"] = s.head_dir[k, j]
     if not tokens:

@@ -162,8 +162,11 @@ class Sightings:
     head_dir: np.ndarray | None = None
 
 
-def _bcast(a, shape):
-    return np.broadcast_to(np.asarray(a, dtype=np.float64), shape)
+def _wrap_fast(a: np.ndarray) -> np.ndarray:
+    """``wrap_rad`` for arrays, in place where possible (same values, fewer temporaries)."""
+    a -= (a > _PI) * _TWO_PI
+    a += (a < -_PI) * _TWO_PI
+    return a
 
 
 def see_objects(
@@ -178,9 +181,10 @@ def see_objects(
     qstep: float,
     max_length: float,
     visible_distance: float,
-    ident_far: tuple[float, float],
-    chg_far: tuple[float, float] | None,
+    ident_far: tuple,
+    chg_far: tuple | None,
     rng: np.random.Generator,
+    chg_follows_ident=None,
     focus_pos: np.ndarray | None = None,
     gaussian: tuple[float, float] | None = None,
     obj_body: np.ndarray | None = None,
@@ -197,13 +201,15 @@ def see_objects(
             means landmarks (zero velocity).
         qstep: log-space quantisation step (``quantize_step`` or ``quantize_step_l``).
         max_length: max observation length [m]; visible_distance: anonymous radius [m].
-        ident_far: (far, too_far) lengths for dropping identity (unum) [m].
-        chg_far: (far, too_far) for dropping dist_chg/dir_chg when the identity is *not* the
-            gate (ball, landmarks); None means changes follow identity (players).
+        ident_far: (far, too_far) lengths [m] for dropping the identity (unum); scalars or (M,).
+        chg_far: (far, too_far) [m] for dropping dist_chg/dir_chg of objects whose changes do not
+            follow their identity (ball, landmarks); None = changes always follow identity.
+        chg_follows_ident: bool or (M,) bool, which objects' changes go with the identity
+            (players); default: all when ``chg_far`` is None, none otherwise.
         rng: draws for the omissions and the gaussian noise.
         focus_pos: (K, 2) focus point [m]; None = the observer (default focus).
         gaussian: (dist_noise_rate, focus_dist_noise_rate) for v19 gaussian_see, else None.
-        obj_body, obj_neck: (M,) or (K, M) of players [rad] for body_dir/head_dir tokens.
+        obj_body, obj_neck: (M,) or (K, M) [rad] for body_dir/head_dir tokens (players).
         exclude: (K, M) bool, objects never reported (the observer itself).
     """
     obs_pos = np.asarray(obs_pos, dtype=np.float64)
@@ -211,30 +217,38 @@ def see_objects(
     obj_pos = np.asarray(obj_pos, dtype=np.float64)
     m = obj_pos.shape[-2]
     shape = (k, m)
-    dx = obj_pos[..., 0] - obs_pos[:, 0:1]
-    dy = obj_pos[..., 1] - obs_pos[:, 1:2]
-    dx = _bcast(dx, shape)
-    dy = _bcast(dy, shape)
+    ox, oy = obs_pos[:, 0:1], obs_pos[:, 1:2]
+    dx = obj_pos[..., 0] - ox
+    dy = obj_pos[..., 1] - oy
+    if dx.shape != shape:
+        dx = np.broadcast_to(dx, shape).copy()
+        dy = np.broadcast_to(dy, shape).copy()
     d = np.sqrt(dx * dx + dy * dy)
-    body_b = _bcast(np.asarray(body)[:, None], shape)
-    neck_b = _bcast(np.asarray(neck)[:, None], shape)
-    a = wrap_rad(wrap_rad(np.arctan2(dy, dx) - body_b) - neck_b)
+    body_c = np.asarray(body, dtype=np.float64)[:, None]
+    neck_c = np.asarray(neck, dtype=np.float64)[:, None]
+    a = np.arctan2(dy, dx)
+    a -= body_c
+    a = _wrap_fast(a)
+    a -= neck_c
+    a = _wrap_fast(a)
     half = np.asarray(half_cone, dtype=np.float64)[:, None]
     # glibc atan2 where the token or the cone test sits on a boundary
-    deg = rad2deg(a)
+    deg = a * _RAD2DEG
     frac = deg - np.floor(deg)
     fragile = (np.abs(frac - 0.5) < _FRAGILE) | (np.abs(np.abs(a) - half) < 1e-9)
     if fragile.any():
         idx = np.nonzero(fragile)
-        a = a.copy()
-        a[idx] = _exact_direction(dx, dy, body_b, neck_b, idx)
-        deg = rad2deg(a)
+        bb = np.broadcast_to(body_c, shape)
+        nb = np.broadcast_to(neck_c, shape)
+        a[idx] = _exact_direction(dx, dy, bb, nb, idx)
+        deg = a * _RAD2DEG
     in_cone = (np.abs(a) < half) & (d < max_length)
     close = ~in_cone & (d <= visible_distance)
-    kind = np.where(in_cone, SEEN, np.where(close, CLOSE, ABSENT)).astype(np.int8)
+    kind = (in_cone * SEEN + close * CLOSE).astype(np.int8)
     if exclude is not None:
         kind[exclude] = ABSENT
     visible = kind != ABSENT
+    seen = kind == SEEN
 
     if focus_pos is None:
         f = d
@@ -242,7 +256,7 @@ def see_objects(
         focus_pos = np.asarray(focus_pos, dtype=np.float64)
         fx = obj_pos[..., 0] - focus_pos[:, 0:1]
         fy = obj_pos[..., 1] - focus_pos[:, 1:2]
-        f = _bcast(np.sqrt(fx * fx + fy * fy), shape)
+        f = np.broadcast_to(np.sqrt(fx * fx + fy * fy), shape)
 
     if gaussian is None:
         dist = quantize(observed_distance(d, f, qstep), 0.1)
@@ -250,53 +264,63 @@ def see_objects(
         sigma = d * gaussian[0] + f * gaussian[1]
         noisy = np.maximum(0.0, d + sigma * rng.standard_normal(shape))
         dist = _round_sig6(noisy)
-    dist = np.where(visible, dist, np.nan)
-    direction = np.where(visible, np.rint(deg), np.nan)
+    dist[~visible] = np.nan
+    direction = np.rint(deg)
+    direction[~visible] = np.nan
 
     # identity and changes (random omissions on the reported distance)
-    seen = kind == SEEN
-    u = rng.random(shape)
-    ident = seen & ~(u < omission_probability(dist, *ident_far))
+    u = rng.random((2, k, m))
+    ident = seen & ~(u[0] < omission_probability(dist, *ident_far))
     if chg_far is None:
         chg = ident.copy()
     else:
-        u2 = rng.random(shape)
-        chg = seen & ~(u2 < omission_probability(dist, *chg_far))
+        follows = False if chg_follows_ident is None else np.asarray(chg_follows_ident)
+        chg_own = seen & ~(u[1] < omission_probability(dist, *chg_far))
+        chg = np.where(follows, ident, chg_own)
 
     obs_vel = np.asarray(obs_vel, dtype=np.float64)
     if obj_vel is None:
         # 0.0 - v (not -v): a landmark's relative velocity of a still observer is +0, and the
         # sign of zero shows in the printed tokens
-        vrx = _bcast(0.0 - obs_vel[:, 0:1], shape)
-        vry = _bcast(0.0 - obs_vel[:, 1:2], shape)
+        vrx = 0.0 - obs_vel[:, 0:1]
+        vry = 0.0 - obs_vel[:, 1:2]
     else:
         obj_vel = np.asarray(obj_vel, dtype=np.float64)
-        vrx = _bcast(obj_vel[..., 0] - obs_vel[:, 0:1], shape)
-        vry = _bcast(obj_vel[..., 1] - obs_vel[:, 1:2], shape)
+        vrx = obj_vel[..., 0] - obs_vel[:, 0:1]
+        vry = obj_vel[..., 1] - obs_vel[:, 1:2]
     with np.errstate(divide="ignore", invalid="ignore"):
         ex = dx / d
         ey = dy / d
         r = vrx * ex + vry * ey
-        w = rad2deg((vry * ex - vrx * ey) / d)
+        w = ((vry * ex - vrx * ey) / d) * _RAD2DEG
         if gaussian is None:
             dist_chg = dist * quantize(r / d, 0.02)
         else:
             dist_chg = quantize(r * dist / d, 0.01)
-    dir_chg = np.where(w == 0.0, 0.0, quantize(w, 0.1))
+    dir_chg = quantize(w, 0.1)
+    dir_chg[w == 0.0] = 0.0
     zero = d == 0.0
-    dist_chg = np.where(zero, 0.0, dist_chg)
-    dir_chg = np.where(zero, 0.0, dir_chg)
-    dist_chg = np.where(chg, dist_chg, np.nan)
-    dir_chg = np.where(chg, dir_chg, np.nan)
+    if zero.any():
+        dist_chg[zero] = 0.0
+        dir_chg[zero] = 0.0
+    nchg = ~chg
+    dist_chg[nchg] = np.nan
+    dir_chg[nchg] = np.nan
 
     out = Sightings(kind, dist, direction, dist_chg, dir_chg, ident, chg)
     if obj_body is not None:
-        ob = _bcast(obj_body, shape)
-        on = _bcast(obj_neck if obj_neck is not None else 0.0, shape)
-        bdir = np.rint(rad2deg(wrap_rad(ob - body_b - neck_b)))
-        hdir = np.rint(rad2deg(wrap_rad(ob + on - body_b - neck_b)))
-        out.body_dir = np.where(ident, bdir, np.nan)
-        out.head_dir = np.where(ident, hdir, np.nan)
+        on = 0.0 if obj_neck is None else obj_neck
+        bdir = obj_body - body_c
+        bdir -= neck_c
+        hdir = obj_body + on - body_c
+        hdir -= neck_c
+        bdir = np.rint(_wrap_fast(np.broadcast_to(bdir, shape).copy()) * _RAD2DEG)
+        hdir = np.rint(_wrap_fast(np.broadcast_to(hdir, shape).copy()) * _RAD2DEG)
+        nid = ~ident
+        bdir[nid] = np.nan
+        hdir[nid] = np.nan
+        out.body_dir = bdir
+        out.head_dir = hdir
     return out
 
 

@@ -7,10 +7,13 @@ refreshed, capped at 1000 like librcsc). It does no extrapolation: that is the e
 
 Seen distances are un-quantised with librcsc's table rule (interval midpoint, half-width as
 error) and directions added to the observer's head direction. Players seen without a uniform
-number are associated, in message order, to the nearest remembered slot of their team within
-``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` (librcsc's
-``checkTeamPlayer`` gate: speed reach + heard error 2 m + self error 1 m); with no slot in the
-gate, the stalest free slot of that team is taken.
+number (and anonymous close ``(P)``) are associated to the nearest remembered slot of their
+team (any team for ``(P)``) within librcsc's ``checkTeamPlayer`` gate
+``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` [m] (speed reach,
+2 m heard error, 1 m self error); with no slot in the gate, the stalest free slot is taken.
+``association="sequential"`` assigns in message order as librcsc does; the default ``"global"``
+assigns nearest pairs first for all observers at once (order-free and vectorised; measured
+66.4 % vs 67.5 % correct identities on anonymous sightings, see docs/sensor.md).
 """
 
 from __future__ import annotations
@@ -19,12 +22,17 @@ import numpy as np
 
 from .params import ServerParams
 from .see_message import SeeBatch
-from .sensor import CLOSE, SEEN
+from .sensor import CLOSE
 
-__all__ = ["Tracker", "unquantize_distance", "COUNT_MAX"]
+__all__ = ["Tracker", "unquantize_distance", "COUNT_MAX", "ASSOCIATIONS"]
 
 COUNT_MAX = 1000
 N_OBJECTS = 23
+ASSOCIATIONS = ("global", "sequential")
+_TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
+# which slot may take a numberless sighting at message column j (seen "p TeamX" players)
+_TEAM_OK = (_TEAM[None, :] == _TEAM[:, None]) & (_TEAM[:, None] >= 0)
+_PLAYER_SLOTS = _TEAM >= 0
 
 
 def unquantize_distance(seen, qstep: float):
@@ -37,45 +45,53 @@ def unquantize_distance(seen, qstep: float):
 
 
 class Tracker:
-    """Slots for ``n_observers`` observers (rows ordered like ``observers``, object indices)."""
+    """Slots for the observers ``observers`` (object indices); row r belongs to observers[r]."""
 
-    def __init__(self, params: ServerParams, observers: np.ndarray) -> None:
+    def __init__(self, params: ServerParams, observers: np.ndarray, *, association: str = "global") -> None:
+        if association not in ASSOCIATIONS:
+            raise ValueError(f"association must be one of {ASSOCIATIONS}, got {association!r}")
         self.params = params
+        self.association = association
         self.observers = np.asarray(observers, dtype=np.int64)
         k = len(self.observers)
-        self._row_of = {int(o): r for r, o in enumerate(self.observers)}
+        self._row_lut = np.full(N_OBJECTS, -1, dtype=np.int64)
+        self._row_lut[self.observers] = np.arange(k)
         self.pos = np.zeros((k, N_OBJECTS, 2))
         self.vel = np.zeros((k, N_OBJECTS, 2))
         self.body = np.zeros((k, N_OBJECTS))
         self.dist_error = np.zeros((k, N_OBJECTS))
-        self.pos_count = np.full((k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
-        self.seen_pos_count = np.full((k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
-        self.vel_count = np.full((k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
-        self.body_count = np.full((k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
+        # pos_count, seen_pos_count, vel_count, body_count in one block: one op per tick
+        self.counts = np.full((4, k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
         self.seen = np.zeros((k, N_OBJECTS), dtype=bool)  # seen in this cycle's see
         self.ident = np.zeros((k, N_OBJECTS), dtype=bool)  # last sighting showed the unum
-        self._team = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
         self._gate_speed = params.player_speed_max * (1.0 + params.player_rand)
+        self.last_assignment = None
+        self._ar = np.arange(k)
+
+    pos_count = property(lambda self: self.counts[0], doc="(K, 23) cycles since last seen")
+    seen_pos_count = property(lambda self: self.counts[1], doc="(K, 23) cycles since last seen")
+    vel_count = property(lambda self: self.counts[2], doc="(K, 23) cycles since a velocity")
+    body_count = property(lambda self: self.counts[3], doc="(K, 23) cycles since a body angle")
 
     def rows(self, observer_index: np.ndarray) -> np.ndarray:
         """Tracker rows of the given observer object indices."""
-        return np.array([self._row_of[int(o)] for o in observer_index], dtype=np.int64)
+        rows = self._row_lut[np.asarray(observer_index, dtype=np.int64)]
+        if (rows < 0).any():
+            raise ValueError(f"not tracked observers: {np.asarray(observer_index)[rows < 0].tolist()}")
+        return rows
 
     def tick(self) -> None:
         """Start of a cycle: every counter grows by one (capped), nothing is 'seen' yet."""
-        for c in (self.pos_count, self.seen_pos_count, self.vel_count, self.body_count):
-            np.minimum(c + 1, COUNT_MAX, out=c)
+        np.minimum(self.counts + 1, COUNT_MAX, out=self.counts)
         self.seen[:] = False
 
     def set_self(self, pos: np.ndarray, vel: np.ndarray, body: np.ndarray) -> None:
         """Exact self pose (the documented default): observers' own slots are always fresh."""
-        r = np.arange(len(self.observers))
-        o = self.observers
+        r, o = self._ar, self.observers
         self.pos[r, o] = pos[o]
         self.vel[r, o] = vel[o]
         self.body[r, o] = body[o]
-        for c in (self.pos_count, self.seen_pos_count, self.vel_count, self.body_count):
-            c[r, o] = 0
+        self.counts[:, r, o] = 0
         self.ident[r, o] = True
 
     def update(self, batch: SeeBatch, self_pos: np.ndarray, self_vel: np.ndarray,
@@ -85,107 +101,127 @@ class Tracker:
         ``self_pos``/``self_vel``: (K, 2) observer pose used to globalise [m, m/cycle];
         ``face``: (K,) head direction (body + neck) [rad], global frame.
         """
+        s = batch.movables
+        k = s.kind.shape[0]
+        if k == 0:
+            return
         rows = self.rows(batch.observer_index)
-        if len(rows) == 0:
-            return
-        q = self.params.quantize_step
-        face_deg = np.rad2deg(face)[:, None]
-        # --- ball (slot 0)
-        b = batch.ball
-        bk = b.kind[:, 0] != 0
-        if bk.any():
-            self._store(rows, np.zeros(len(rows), int), bk, b.dist[:, 0], b.dir[:, 0],
-                        b.dist_chg[:, 0], b.dir_chg[:, 0], None, self_pos, self_vel, face_deg[:, 0], q)
-        # --- players
-        s = batch.players
         vis = s.kind != 0
-        if not vis.any():
-            return
-        avg, err = unquantize_distance(np.where(vis, s.dist, 1.0), q)
-        gdir = np.deg2rad(np.where(vis, s.dir, 0.0) + face_deg)
-        gx = self_pos[:, 0:1] + avg * np.cos(gdir)
-        gy = self_pos[:, 1:2] + avg * np.sin(gdir)
-        slot = np.full(vis.shape, -1, dtype=np.int64)
+        avg, err = unquantize_distance(np.where(vis, s.dist, 1.0), self.params.quantize_step)
+        gdir = np.deg2rad(np.where(vis, s.dir, 0.0)) + face[:, None]
+        cos_g, sin_g = np.cos(gdir), np.sin(gdir)
+        gx = self_pos[:, 0:1] + avg * cos_g
+        gy = self_pos[:, 1:2] + avg * sin_g
         ident = s.ident & vis
-        slot[ident] = (np.nonzero(ident)[1] + 1)
-        taken = np.zeros((len(rows), N_OBJECTS), dtype=bool)
-        rr, jj = np.nonzero(ident)
-        taken[rr, jj + 1] = True
-        taken[np.arange(len(rows)), batch.observer_index] = True
-        taken[:, 0] = True
+        ident[:, 0] = vis[:, 0]  # the ball is the ball, (B) included
+        slot = np.where(ident, np.arange(N_OBJECTS)[None, :], -1)
         anon = vis & ~ident
         if anon.any():
-            pc = self.pos_count[rows]
-            gate = self._gate_speed * pc + 3.0 + 2.0 * self.dist_error[rows]
-            spos = self.pos[rows]
-            for j in np.nonzero(anon.any(axis=0))[0]:
-                r = np.nonzero(anon[:, j])[0]
-                close = s.kind[r, j] == CLOSE
-                team = 0 if j < 11 else 1
-                allowed = ~taken[r]
-                team_ok = np.where(close[:, None], True, self._team[None, :] == team)
-                allowed &= team_ok
-                dx = spos[r, :, 0] - gx[r, j][:, None]
-                dy = spos[r, :, 1] - gy[r, j][:, None]
-                dist = np.hypot(dx, dy)
-                in_gate = allowed & (dist <= gate[r])
-                cost = np.where(in_gate, dist, np.inf)
-                pick = np.argmin(cost, axis=1)
-                none = ~np.isfinite(cost[np.arange(len(r)), pick])
-                if none.any():
-                    stale = np.where(allowed, pc[r], -1)
-                    alt = np.argmax(stale, axis=1)
-                    alt = np.where(stale[np.arange(len(r)), alt] >= 0, alt, -1)
-                    pick = np.where(none, alt, pick)
-                ok = pick >= 0
-                slot[r[ok], j] = pick[ok]
-                taken[r[ok], pick[ok]] = True
+            taken = ident.copy()
+            ar = np.arange(k)
+            taken[ar, batch.observer_index] = True
+            taken[:, 0] = True
+            close = s.kind == CLOSE
+            if self.association == "global":
+                self._associate_global(rows, anon, close, gx, gy, taken, slot)
+            else:
+                self._associate_sequential(rows, anon, close, gx, gy, taken, slot)
+        self.last_assignment = (rows, slot, anon)  # diagnostics: slot per (see row, message column)
         rr, jj = np.nonzero(slot >= 0)
         tgt = slot[rr, jj]
         row = rows[rr]
         self.pos[row, tgt, 0] = gx[rr, jj]
         self.pos[row, tgt, 1] = gy[rr, jj]
         self.dist_error[row, tgt] = err[rr, jj]
-        self.pos_count[row, tgt] = 0
-        self.seen_pos_count[row, tgt] = 0
+        self.counts[0:2, row, tgt] = 0
         self.seen[row, tgt] = True
         self.ident[row, tgt] = ident[rr, jj]
         chg = s.chg[rr, jj]
         if chg.any():
-            a, g = avg[rr, jj][chg], gdir[rr, jj][chg]
-            dchg, wchg = s.dist_chg[rr, jj][chg], np.deg2rad(s.dir_chg[rr, jj][chg]) * a
-            vx = dchg * np.cos(g) - wchg * np.sin(g) + self_vel[rr[chg], 0]
-            vy = dchg * np.sin(g) + wchg * np.cos(g) + self_vel[rr[chg], 1]
-            self.vel[row[chg], tgt[chg]] = np.stack([vx, vy], axis=1)
-            self.vel_count[row[chg], tgt[chg]] = 0
+            r2, j2 = rr[chg], jj[chg]
+            a = avg[r2, j2]
+            c, sn = cos_g[r2, j2], sin_g[r2, j2]
+            dchg = s.dist_chg[r2, j2]
+            wchg = np.deg2rad(s.dir_chg[r2, j2]) * a
+            # librcsc: vel = rotate((dist_chg, dir_chg[rad] * dist), global_dir) + own velocity
+            vx = dchg * c - wchg * sn + self_vel[r2, 0]
+            vy = dchg * sn + wchg * c + self_vel[r2, 1]
+            self.vel[row[chg], tgt[chg], 0] = vx
+            self.vel[row[chg], tgt[chg], 1] = vy
+            self.counts[2, row[chg], tgt[chg]] = 0
         if s.body_dir is not None:
-            hb = ~np.isnan(s.body_dir[rr, jj])
+            bd = s.body_dir[rr, jj]
+            hb = ~np.isnan(bd)
             if hb.any():
-                self.body[row[hb], tgt[hb]] = np.deg2rad(s.body_dir[rr, jj][hb] + face_deg[rr[hb], 0])
-                self.body_count[row[hb], tgt[hb]] = 0
+                self.body[row[hb], tgt[hb]] = np.deg2rad(bd[hb]) + face[rr[hb]]
+                self.counts[3, row[hb], tgt[hb]] = 0
 
-    def _store(self, rows, slots, mask, dist, direction, dist_chg, dir_chg, body, self_pos, self_vel,
-               face_deg, q) -> None:
-        r = rows[mask]
-        sl = slots[mask]
-        avg, err = unquantize_distance(dist[mask], q)
-        g = np.deg2rad(direction[mask] + face_deg[mask])
-        self.pos[r, sl, 0] = self_pos[mask, 0] + avg * np.cos(g)
-        self.pos[r, sl, 1] = self_pos[mask, 1] + avg * np.sin(g)
-        self.dist_error[r, sl] = err
-        self.pos_count[r, sl] = 0
-        self.seen_pos_count[r, sl] = 0
-        self.seen[r, sl] = True
-        self.ident[r, sl] = True
-        has = ~np.isnan(dist_chg[mask])
-        if has.any():
-            a, gg = avg[has], g[has]
-            dchg, w = dist_chg[mask][has], np.deg2rad(dir_chg[mask][has]) * a
-            sv = self_vel[mask][has]
-            self.vel[r[has], sl[has], 0] = dchg * np.cos(gg) - w * np.sin(gg) + sv[:, 0]
-            self.vel[r[has], sl[has], 1] = dchg * np.sin(gg) + w * np.cos(gg) + sv[:, 1]
-            self.vel_count[r[has], sl[has]] = 0
+    def _gates(self, rows):
+        pc = self.counts[0, rows]
+        return pc, self._gate_speed * pc + 3.0 + 2.0 * self.dist_error[rows]
+
+    def _associate_global(self, rows, anon, close, gx, gy, taken, slot) -> None:
+        """Nearest pairs first, all observers at once; slots claimed twice go to the nearer."""
+        pc, gate = self._gates(rows)
+        r, j = np.nonzero(anon)  # the P anonymous sightings
+        spos = self.pos[rows[r]]  # (P, 23, 2)
+        dist = np.hypot(spos[:, :, 0] - gx[r, j][:, None], spos[:, :, 1] - gy[r, j][:, None])
+        base = np.where(close[r, j][:, None], _PLAYER_SLOTS[None, :], _TEAM_OK[j])
+        in_gate = base & (dist <= gate[r])
+        pending = np.ones(len(r), dtype=bool)
+        for _ in range(8):
+            idx = np.nonzero(pending)[0]
+            cost = np.where(in_gate[idx] & ~taken[r[idx]], dist[idx], np.inf)
+            pick = np.argmin(cost, axis=1)
+            best = cost[np.arange(len(idx)), pick]
+            live = np.isfinite(best)
+            if not live.any():
+                break
+            idx, pick, best = idx[live], pick[live], best[live]
+            key = r[idx] * N_OBJECTS + pick
+            order = np.lexsort((best, key))  # per claimed (observer, slot): nearest sighting first
+            first = order[np.r_[True, key[order][1:] != key[order][:-1]]]
+            win, wslot = idx[first], pick[first]
+            slot[r[win], j[win]] = wslot
+            taken[r[win], wslot] = True
+            pending[win] = False
+        if pending.any():
+            left = np.zeros_like(anon)
+            left[r[pending], j[pending]] = True
+            full_base = np.zeros(anon.shape + (N_OBJECTS,), dtype=bool)
+            full_base[r, j] = base
+            self._fallback(left, full_base, taken, pc, slot)
+
+    def _associate_sequential(self, rows, anon, close, gx, gy, taken, slot) -> None:
+        """librcsc's order: sightings in message order, each to its nearest free slot in the gate."""
+        pc, gate = self._gates(rows)
+        spos = self.pos[rows]
+        dist = np.hypot(spos[:, None, :, 0] - gx[:, :, None], spos[:, None, :, 1] - gy[:, :, None])
+        base = anon[:, :, None] & np.where(close[:, :, None], _PLAYER_SLOTS[None, None, :], _TEAM_OK[None])
+        in_gate = base & (dist <= gate[:, None, :])
+        pending = np.zeros_like(anon)
+        for j in np.nonzero(anon.any(axis=0))[0]:
+            r = np.nonzero(anon[:, j])[0]
+            cost = np.where(in_gate[r, j] & ~taken[r], dist[r, j], np.inf)
+            pick = np.argmin(cost, axis=1)
+            ok = np.isfinite(cost[np.arange(len(r)), pick])
+            slot[r[ok], j] = pick[ok]
+            taken[r[ok], pick[ok]] = True
+            if (~ok).any():
+                sub = np.zeros_like(anon)
+                sub[r[~ok], j] = True
+                self._fallback(sub, base, taken, pc, slot)
+
+    @staticmethod
+    def _fallback(pending, base, taken, pc, slot) -> None:
+        """No slot in the gate: the stalest free slot the sighting may take (rare)."""
+        for a, b in zip(*np.nonzero(pending)):
+            free = base[a, b] & ~taken[a]
+            if free.any():
+                choice = int(np.argmax(np.where(free, pc[a], -1)))
+                slot[a, b] = choice
+                taken[a, choice] = True
 
     def known(self) -> np.ndarray:
         """(K, 23) True where the slot has ever been filled (pos_count < COUNT_MAX)."""
-        return self.pos_count < COUNT_MAX
+        return self.counts[0] < COUNT_MAX
