@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .fastmath import clip
 from .params import ServerParams
 
 __all__ = ["Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "dash_accel", "kick_accel",
@@ -51,7 +52,7 @@ def _dir_rate(p: ServerParams, dir_deg: np.ndarray) -> np.ndarray:
 def dash_accel(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np.ndarray,
                effort: np.ndarray | float = 1.0) -> np.ndarray:
     """Acceleration (N, 2) [m/cycle^2] of dashes: power * dash_power_rate * effort * dir_rate."""
-    power = np.clip(power, p.minpower, p.maxpower)
+    power = clip(power, p.minpower, p.maxpower)
     eff = np.abs(power) * p.dash_power_rate * effort * _dir_rate(p, dir_deg)
     eff = np.minimum(eff, p.player_accel_max)
     ang = body + np.deg2rad(np.where(power < 0.0, dir_deg + 180.0, dir_deg))
@@ -61,7 +62,7 @@ def dash_accel(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np
 def turn_amount(p: ServerParams, moment_deg: np.ndarray, speed: np.ndarray,
                 rng: np.random.Generator) -> np.ndarray:
     """Actual turn [rad]: moment * (1 + U(-rand, rand)) / (1 + inertia_moment * |v|)."""
-    moment = np.clip(moment_deg, p.minmoment, p.maxmoment)
+    moment = clip(moment_deg, p.minmoment, p.maxmoment)
     noise = 1.0 + rng.uniform(-p.player_rand, p.player_rand, np.shape(moment))
     return np.deg2rad(moment * noise / (1.0 + p.inertia_moment * speed))
 
@@ -79,7 +80,7 @@ def kick_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, power, dir
     with ``gap`` the ball-player distance minus both radii; noise
     ``polar(U(0, kick_rand * power/100 * (pos_rate + speed_rate)), U(-pi, pi))``.
     """
-    power = float(np.clip(power, 0.0, p.maxpower))
+    power = float(clip(power, 0.0, p.maxpower))
     rel = np.asarray(ball_pos) - np.asarray(player_pos)
     dist = float(np.hypot(*rel))
     gap = max(0.0, dist - p.player_size - p.ball_size)

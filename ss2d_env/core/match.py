@@ -11,12 +11,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .commands import CATCH, DASH, KICK, TURN, dash_accel, kick_accel, kickable, turn_amount
+from .fastmath import clip
 from .field import BALL, N_OBJECTS, Field
 from .params import ServerParams, coerce_config, register_config_type
 from .referee import Referee
 from .see_message import SeeBatch, see_full
 from .sensor import advance_see_counter, deg2rad
-from .teams.scripted import STYLES, ScriptedTeam, TeamView
+from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
 
 __all__ = ["MatchConfig", "Match", "object_names", "SENSOR_MODES"]
@@ -77,6 +78,7 @@ class Match:
         self.field = Field(p)
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
+        self.pair = TeamPair(self.teams)
         self.view_width = np.ones(N_OBJECTS, dtype=np.int64)  # normal (index 0 = ball unused)
         # the see counter runs before kick-off: random initial phase per player (SENSOR_NOTES 2.1)
         self.see_counter = self.rng.integers(0, 2, N_OBJECTS)
@@ -139,24 +141,27 @@ class Match:
         req_view = np.full(N_OBJECTS, -1, dtype=np.int64)
         neck_moment = np.zeros(N_OBJECTS)
         set_play = ref.set_play()
-        for s, team in enumerate(self.teams):
-            sl = slice(1 + 11 * s, 12 + 11 * s)
-            tv = self._team_view(s)
-            taker = None
-            if set_play:
-                if ref.restart_side == s:
-                    taker = int(np.argmin(np.hypot(*(tv.mates_pos[1:] - tv.ball_pos).T))) + 1
-                    if ref.play_mode.startswith("free_kick"):
-                        taker = 0
-            can_kick = (not set_play) or ref.restart_side == s
-            k, pw, di = team.decide(tv, self.rng, can_kick=can_kick, set_play_taker=taker,
-                                    can_catch=not set_play)
-            if set_play and ref.restart_side != s:
-                k = np.where(k == KICK, DASH, k)
-            kind[sl], power[sl], direction[sl] = k, pw, di
-            ball_dist = np.hypot(*(f.pos[sl] - f.pos[BALL]).T)
-            rv, nm = team.view_and_neck(ball_dist, np.rad2deg(f.neck[sl]), self.view_width[sl], self.saw[sl])
-            req_view[sl], neck_moment[sl] = rv, nm
+        sign = _SIDE_SIGN
+        mates = f.pos[1:].reshape(2, 11, 2) * sign
+        mates_vel = f.vel[1:].reshape(2, 11, 2) * sign
+        body = f.body[1:].reshape(2, 11).copy()
+        body[1] = _wrap(body[1] + np.pi)
+        ball = f.pos[BALL][None, :] * sign[:, 0]
+        ball_vel = f.vel[BALL][None, :] * sign[:, 0]
+        restart, taker = None, None
+        if set_play and ref.restart_side is not None:
+            restart = ref.restart_side
+            if ref.play_mode.startswith("free_kick"):
+                taker = 0
+            else:
+                taker = int(np.argmin(np.hypot(*(mates[restart, 1:] - ball[restart]).T))) + 1
+        opp = f.pos[1:].reshape(2, 11, 2)[::-1] * sign  # the other team, in each side's frame
+        k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
+                                     restart_side=restart, taker=taker)
+        kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
+        ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:])
+        req_view[1:], neck_moment[1:] = rv, nm
         if view is not None:
             view = np.asarray(view)
             ext = view >= 0
@@ -169,14 +174,14 @@ class Match:
             focus = np.asarray(focus, dtype=np.float64)
             ext = ~np.isnan(focus[:, 0])
             half = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[np.where(req_view >= 0, req_view, self.view_width)])
-            self.focus_dist[ext] = np.clip(focus[ext, 0], 0.0, p.max_focus_dist)
-            self.focus_dir[ext] = np.clip(deg2rad(focus[ext, 1]), -half[ext], half[ext])
+            self.focus_dist[ext] = clip(focus[ext, 0], 0.0, p.max_focus_dist)
+            self.focus_dir[ext] = clip(deg2rad(focus[ext, 1]), -half[ext], half[ext])
         # change_view acts at once (the cone of the next see), the counter is not reset
         change = req_view >= 0
         self.view_width[change] = req_view[change]
         self.view_width[BALL] = 1
         half_now = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[self.view_width])
-        self.focus_dir = np.clip(self.focus_dir, -half_now, half_now)
+        self.focus_dir = clip(self.focus_dir, -half_now, half_now)
         self._execute(kind, power, direction, neck_moment)
         ref.cycle += 1
         if self.caught:
@@ -192,15 +197,6 @@ class Match:
             ref.play_mode = "time_over"
         self._sense()
 
-    def _team_view(self, side: int) -> TeamView:
-        f = self.field
-        sl = slice(1 + 11 * side, 12 + 11 * side)
-        ol = slice(12, 23) if side == 0 else slice(1, 12)
-        sign = 1.0 if side == 0 else -1.0
-        body = f.body[sl] if side == 0 else _wrap(f.body[sl] + np.pi)
-        return TeamView(f.pos[BALL] * sign, f.vel[BALL] * sign, f.pos[sl] * sign, f.vel[sl] * sign,
-                        body, f.pos[ol] * sign)
-
     def _execute(self, kind, power, direction, neck_moment) -> None:
         p, f, rng = self.params, self.field, self.rng
         # right team commands were decided in its mirrored frame: directions are relative to
@@ -215,8 +211,8 @@ class Match:
             accel[dash] = dash_accel(p, f.body[dash], power[dash], direction[dash])
             f.stamina[dash] = np.maximum(0.0, f.stamina[dash] - np.abs(power[dash]))
         f.stamina[1:] = np.minimum(p.stamina_max, f.stamina[1:] + p.stamina_inc_max)
-        neck_deg = np.rad2deg(f.neck) + np.clip(neck_moment, p.minneckmoment, p.maxneckmoment)
-        f.neck = np.deg2rad(np.clip(neck_deg, p.minneckang, p.maxneckang))
+        neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
+        f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))
         f.neck[BALL] = 0.0
         dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
         for i in np.nonzero((kind == KICK) | (kind == CATCH))[0]:
@@ -260,6 +256,9 @@ class Match:
         return {"cycle": self.cycle, "pos": f.pos.copy(), "vel": f.vel.copy(), "body": f.body.copy(),
                 "neck": f.neck.copy(), "view_width": self.view_width.copy(),
                 "play_mode": self.referee.play_mode, "score": tuple(self.referee.score)}
+
+
+_SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
 
 
 def _wrap(a):

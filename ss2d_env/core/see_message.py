@@ -14,8 +14,16 @@ import numpy as np
 
 from .params import ServerParams
 from .sensor import (
-    CLOSE, LINE_NAMES, SEEN, Landmarks, LineSightings, Sightings, default_landmarks,
-    half_cone_rad, see_lines, see_objects,
+    CLOSE,
+    LINE_NAMES,
+    SEEN,
+    Landmarks,
+    LineSightings,
+    Sightings,
+    default_landmarks,
+    half_cone_rad,
+    see_lines,
+    see_objects,
 )
 
 __all__ = ["SeeBatch", "see_full", "message_objects", "format_see", "fmt_num", "token_text"]

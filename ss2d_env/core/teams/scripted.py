@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..commands import CATCH, DASH, KICK, TURN, kick_power_for, kickable
+from ..fastmath import clip
 from ..params import ServerParams
 
-__all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView"]
+__all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 
 # home positions (own frame, attacking +x) for kick-off and open play before the ball shift
 _F433 = np.array([
@@ -75,81 +76,12 @@ class ScriptedTeam:
         self.style = style
         self.params = params
         self.home = np.asarray(style.formation, dtype=np.float64)
-        self._scan_sign = np.ones(11)
 
     def kickoff_positions(self) -> np.ndarray:
         """(11, 2) kick-off positions, own frame, all in the own half."""
         pos = self.home.copy()
         pos[:, 0] = np.minimum(pos[:, 0] * 0.9, -1.0)
         return pos
-
-    def targets(self, v: TeamView) -> np.ndarray:
-        """Formation targets (11, 2) shifted with the ball."""
-        s = self.style
-        t = self.home.copy()
-        bx, by = v.ball_pos
-        t[1:, 0] = t[1:, 0] + s.ball_follow_x * (bx + 10.0) + s.line_offset
-        t[1:, 1] = t[1:, 1] * 0.85 + s.ball_follow_y * by
-        # defenders stay behind the ball, forwards not beyond the last opponent + 1 m
-        last_opp = np.partition(v.opp_pos[:, 0], -2)[-2]
-        t[1:5, 0] = np.minimum(t[1:5, 0], bx - 5.0)
-        t[1:, 0] = np.minimum(t[1:, 0], max(last_opp + 1.0, bx + 1.0))
-        t[:, 0] = np.clip(t[:, 0], -50.0, 50.0)
-        t[:, 1] = np.clip(t[:, 1], -32.0, 32.0)
-        # goalie between ball and goal centre
-        gy = np.clip(by * 0.25, -6.0, 6.0)
-        t[0] = (-50.5 + min(3.0, max(0.0, (bx + 40.0) * 0.05)), gy)
-        return t
-
-    def decide(self, v: TeamView, rng: np.random.Generator, *, can_kick: bool = True,
-               set_play_taker: int | None = None, can_catch: bool = True):
-        """Return (kind, power, direction) arrays (11,) in protocol units for this cycle."""
-        p, s = self.params, self.style
-        kind = np.full(11, DASH, dtype=np.int8)
-        power = np.zeros(11)
-        direction = np.zeros(11)
-        target = self.targets(v)
-        rel_ball = v.ball_pos[None, :] - v.mates_pos
-        dball = np.hypot(rel_ball[:, 0], rel_ball[:, 1])
-        # chasers: the nearest outfield players to where the ball will be in a few cycles
-        future = v.ball_pos + v.ball_vel * 3.0
-        dfut = np.hypot(*(future[None, :] - v.mates_pos).T)
-        order = np.argsort(np.where(np.arange(11) == 0, np.inf, dfut))
-        chasers = order[: s.chasers] if set_play_taker is None else np.array([set_play_taker])
-        if set_play_taker is None and dball[0] < 12.0 and v.ball_pos[0] < -36.0 and abs(v.ball_pos[1]) < 20:
-            chasers = np.array([0])  # goalie comes out for balls in its box
-        target[chasers] = future if set_play_taker is None else v.ball_pos
-        power[:] = self._dash_power(target, v)
-        # turn towards targets when the heading error is large
-        rel_t = target - v.mates_pos
-        dist_t = np.hypot(rel_t[:, 0], rel_t[:, 1])
-        want = np.arctan2(rel_t[:, 1], rel_t[:, 0])
-        err = np.rad2deg(_wrap(want - v.mates_body))
-        speed = np.hypot(v.mates_vel[:, 0], v.mates_vel[:, 1])
-        tol = np.where(dist_t < 3.0, 60.0, 20.0)
-        turn = (np.abs(err) > tol) & (dist_t > 0.8)
-        kind[turn] = TURN
-        power[turn] = np.clip(err[turn] * (1.0 + p.inertia_moment * speed[turn]), -180.0, 180.0)
-        idle = (dist_t <= 0.8) & ~turn
-        power[idle] = 0.0
-        # slow down to face the opponent goal when idle
-        if can_kick:
-            can = kickable(p, dball)
-            for i in np.nonzero(can)[0]:
-                if set_play_taker is not None and i != set_play_taker:
-                    continue
-                if i == 0 and can_catch and v.ball_pos[0] < -36.0 and abs(v.ball_pos[1]) < 20.0:
-                    kind[i], power[i] = CATCH, 0.0
-                    direction[i] = np.rad2deg(_wrap(np.arctan2(rel_ball[i, 1], rel_ball[i, 0]) - v.mates_body[i]))
-                    continue
-                kind[i] = KICK
-                power[i], direction[i] = self._kick(i, v, rng)
-        return kind, power, direction
-
-    def _dash_power(self, target: np.ndarray, v: TeamView) -> np.ndarray:
-        d = np.hypot(*(target - v.mates_pos).T)
-        # walk to formation spots, run when far away (gives HELIOS-like speed spread)
-        return np.clip(d * 12.0, 0.0, self.style.dash_power)
 
     def _kick(self, i: int, v: TeamView, rng: np.random.Generator) -> tuple[float, float]:
         p, s = self.params, self.style
@@ -173,7 +105,7 @@ class ScriptedTeam:
             if dist < 5.0 or dist > 35.0:
                 continue
             # opponents close to the pass line
-            t = np.clip(((v.opp_pos - me) @ rel) / (dist * dist), 0.0, 1.0)
+            t = clip(((v.opp_pos - me) @ rel) / (dist * dist), 0.0, 1.0)
             closest = np.hypot(*(v.opp_pos - (me + t[:, None] * rel)).T).min()
             score = (tgt[0] - me[0]) * 0.4 + min(closest, 8.0) * s.pass_bias - dist * 0.05
             if closest < 2.5:
@@ -195,9 +127,102 @@ class ScriptedTeam:
         vel = rel / max(float(np.hypot(*rel)), 1e-6) * speed
         return kick_power_for(self.params, v.mates_pos[i], v.mates_body[i], v.ball_pos, v.ball_vel, vel)
 
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+class TeamPair:
+    """Both scripted teams decided together, vectorised over (2 sides, 11 players).
+
+    Inputs are in each team's own frame (attacking +x); arrays have a leading side axis.
+    """
+
+    def __init__(self, teams: tuple[ScriptedTeam, ScriptedTeam]) -> None:
+        self.teams = teams
+        self.params = teams[0].params
+        st = [t.style for t in teams]
+        self.home = np.stack([t.home for t in teams])  # (2, 11, 2)
+        self.follow_x = np.array([x.ball_follow_x for x in st])[:, None]
+        self.follow_y = np.array([x.ball_follow_y for x in st])[:, None]
+        self.line_offset = np.array([x.line_offset for x in st])[:, None]
+        self.n_chasers = np.array([x.chasers for x in st])[:, None]
+        self.dash_power = np.array([x.dash_power for x in st])[:, None]
+        self._scan_sign = np.ones(22)
+        self._not_goalie = np.arange(11)[None, :] != 0
+
+    def targets(self, ball: np.ndarray, opp: np.ndarray) -> np.ndarray:
+        """Formation targets (2, 11, 2) shifted with the ball (own frames)."""
+        t = self.home.copy()
+        bx, by = ball[:, 0:1], ball[:, 1:2]
+        t[:, 1:, 0] += self.follow_x * (bx + 10.0) + self.line_offset
+        t[:, 1:, 1] = t[:, 1:, 1] * 0.85 + self.follow_y * by
+        # defenders stay behind the ball, forwards not beyond the second-last opponent + 1 m
+        last_opp = np.partition(opp[:, :, 0], -2, axis=1)[:, -2:-1]
+        t[:, 1:5, 0] = np.minimum(t[:, 1:5, 0], bx - 5.0)
+        t[:, 1:, 0] = np.minimum(t[:, 1:, 0], np.maximum(last_opp + 1.0, bx + 1.0))
+        t[:, :, 0] = clip(t[:, :, 0], -50.0, 50.0)
+        t[:, :, 1] = clip(t[:, :, 1], -32.0, 32.0)
+        # goalie between ball and goal centre
+        t[:, 0, 0] = -50.5 + clip((bx[:, 0] + 40.0) * 0.05, 0.0, 3.0)
+        t[:, 0, 1] = clip(by[:, 0] * 0.25, -6.0, 6.0)
+        return t
+
+    def decide(self, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
+               rng: np.random.Generator, *, restart_side: int | None = None, taker=None):
+        """Commands (kind, power, direction), each (2, 11), protocol units.
+
+        ``restart_side``: the side taking a set play (None in play_on); ``taker``: its player.
+        """
+        p = self.params
+        kind = np.full((2, 11), DASH, dtype=np.int8)
+        target = self.targets(ball_pos, opp_pos)
+        rel_ball = ball_pos[:, None, :] - mates_pos
+        dball = np.hypot(rel_ball[..., 0], rel_ball[..., 1])
+        future = ball_pos + ball_vel * 3.0
+        dfut = np.hypot(future[:, None, 0] - mates_pos[..., 0], future[:, None, 1] - mates_pos[..., 1])
+        rank = np.argsort(np.argsort(np.where(self._not_goalie, dfut, np.inf), axis=1), axis=1)
+        chase = rank < self.n_chasers
+        # the goalie comes out for balls in its own box
+        box = (dball[:, 0] < 12.0) & (ball_pos[:, 0] < -36.0) & (np.abs(ball_pos[:, 1]) < 20.0)
+        chase[box] = False
+        chase[box, 0] = True
+        if restart_side is not None:
+            chase[:] = False
+            chase[restart_side, taker] = True
+            future = np.where(np.arange(2)[:, None] == restart_side, ball_pos, future)
+        target = np.where(chase[..., None], future[:, None, :], target)
+        rel_t = target - mates_pos
+        dist_t = np.hypot(rel_t[..., 0], rel_t[..., 1])
+        power = np.minimum(dist_t * 12.0, self.dash_power)  # walk to spots, run when far
+        err = np.rad2deg(_wrap(np.arctan2(rel_t[..., 1], rel_t[..., 0]) - mates_body))
+        speed = np.hypot(mates_vel[..., 0], mates_vel[..., 1])
+        tol = np.where(dist_t < 3.0, 60.0, 20.0)
+        turn = (np.abs(err) > tol) & (dist_t > 0.8)
+        kind[turn] = TURN
+        power = np.where(turn, clip(err * (1.0 + p.inertia_moment * speed), -180.0, 180.0), power)
+        power[(dist_t <= 0.8) & ~turn] = 0.0
+        direction = np.zeros((2, 11))
+        can = kickable(p, dball)
+        if restart_side is not None:
+            can[1 - restart_side] = False
+            can[restart_side] = False
+            can[restart_side, taker] = kickable(p, dball[restart_side, taker])
+        for side, i in zip(*np.nonzero(can)):
+            view = TeamView(ball_pos[side], ball_vel[side], mates_pos[side], mates_vel[side],
+                            mates_body[side], opp_pos[side])
+            if i == 0 and restart_side is None and ball_pos[side, 0] < -36.0 and abs(ball_pos[side, 1]) < 20.0:
+                kind[side, i], power[side, i] = CATCH, 0.0
+                direction[side, i] = np.rad2deg(_wrap(np.arctan2(rel_ball[side, i, 1], rel_ball[side, i, 0])
+                                                      - mates_body[side, i]))
+                continue
+            kind[side, i] = KICK
+            power[side, i], direction[side, i] = self.teams[side]._kick(int(i), view, rng)
+        return kind, power, direction
+
     def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
                       see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """HELIOS-like looking: (view width request (11,), turn_neck moment (11,) [deg]).
+        """HELIOS-like looking for the 22 players: (view width request, turn_neck moment [deg]).
 
         Width (``View_Tactical``): wide beyond 40 m from the ball, normal beyond 20 m, else
         narrow. Neck: after each see, swing to the other side of the body so that successive
@@ -205,13 +230,8 @@ class ScriptedTeam:
         """
         req = np.where(ball_dist > 40.0, 2, np.where(ball_dist > 20.0, 1, 0)).astype(np.int8)
         half = np.asarray((30.0, 60.0, 90.0))[width]
-        amp = np.clip(90.0 - half * 0.5, 30.0, 75.0)
+        amp = clip(90.0 - half * 0.5, 30.0, 75.0)
         self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
         target = self._scan_sign * amp
-        near = ball_dist < 10.0  # look towards the ball's side when it is close (sync)
-        target = np.where(near, np.clip(target * 0.5, -90, 90), target)
-        return req, np.clip(target - neck_deg, -180.0, 180.0)
-
-
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+        target = np.where(ball_dist < 10.0, target * 0.5, target)  # keep the ball near when close
+        return req, clip(target - neck_deg, -180.0, 180.0)
