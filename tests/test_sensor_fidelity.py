@@ -98,3 +98,12 @@ def test_see_schedule_matches_recording():
         assert ok_phase, f"{pl['team']} {pl['unum']}: no counter phase reproduces the schedule"
         total += len(w)
     assert total > 50_000
+
+
+def test_main_slice_numpy_reference_path(monkeypatch):
+    from ss2d_env.core import kernels
+
+    monkeypatch.setattr(kernels, "AVAILABLE", False)
+    rep = score_records(read_records(DATA / "see_main_slice.jsonl.gz"))
+    _exact_checks(rep, full=False)
+    _other_checks(rep, floor=0.997)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
 from .params import ServerParams
 from .sensor import (
     CLOSE,
@@ -105,17 +106,21 @@ def see_full(
     gauss_m = (params.dist_noise_rate, params.focus_dist_noise_rate) if gaussian else None
     # ball and players in one call: the ball always shows its "identity", its changes follow
     # ball_vel_far/too_far; a player's unum, changes and body/head follow unum_far/too_far
-    exclude = np.zeros((k, N_OBJECTS), dtype=bool)
-    exclude[rows, idx] = True
-    s_all = see_objects(
-        o_pos, o_vel, o_body, o_neck, half, pos, vel,
-        qstep=params.quantize_step, max_length=_max_lengths(params),
-        ident_far=_ident_lengths(params), chg_far=_ball_chg_lengths(params),
-        chg_follows_ident=_CHG_FOLLOWS, gaussian=gauss_m, obj_body=body, obj_neck=neck,
-        exclude=exclude, **common,
-    )
-    s_all.body_dir[:, 0] = np.nan
-    s_all.head_dir[:, 0] = np.nan
+    if kernels.AVAILABLE:
+        s_all = _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx, pos, vel,
+                                       body, neck, focus_pos, gaussian)
+    else:
+        exclude = np.zeros((k, N_OBJECTS), dtype=bool)
+        exclude[rows, idx] = True
+        s_all = see_objects(
+            o_pos, o_vel, o_body, o_neck, half, pos, vel,
+            qstep=params.quantize_step, max_length=_max_lengths(params),
+            ident_far=_ident_lengths(params), chg_far=_ball_chg_lengths(params),
+            chg_follows_ident=_CHG_FOLLOWS, gaussian=gauss_m, obj_body=body, obj_neck=neck,
+            exclude=exclude, **common,
+        )
+        s_all.body_dir[:, 0] = np.nan
+        s_all.head_dir[:, 0] = np.nan
     s_ball = _slice(s_all, slice(0, 1))
     s_play = _slice(s_all, slice(1, None))
     lines = see_lines(o_pos, o_body, o_neck, params) if with_landmarks else None
@@ -140,6 +145,32 @@ def _ident_lengths(p: ServerParams):
 
 def _ball_chg_lengths(p: ServerParams):
     return p.ball_vel_far_length, p.ball_vel_too_far_length
+
+
+def _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx, pos, vel, body, neck,
+                           focus_pos, gaussian) -> Sightings:
+    """The numba kernel for ball + players; the same random draws in the same order as numpy."""
+    k = len(idx)
+    shape = (k, N_OBJECTS)
+    if pos.ndim == 2:  # one world shared by all observers (zero-stride views, no copies)
+        pos, vel = np.broadcast_to(pos, (k,) + pos.shape), np.broadcast_to(vel, (k,) + vel.shape)
+        body, neck = np.broadcast_to(body, shape), np.broadcast_to(neck, shape)
+    z = rng.standard_normal(shape) if gaussian else np.zeros((1, 1))
+    u = rng.random((2,) + shape)
+    out = Sightings(np.empty(shape, np.int8), np.empty(shape), np.empty(shape), np.empty(shape),
+                    np.empty(shape), np.empty(shape, bool), np.empty(shape, bool), np.empty(shape),
+                    np.empty(shape))
+    far, too = _ident_lengths(params)
+    rates = np.array([params.dist_noise_rate, params.focus_dist_noise_rate])
+    use_focus = focus_pos is not None
+    fpos = focus_pos if use_focus else np.zeros((1, 2))
+    kernels.see_movables(
+        np.ascontiguousarray(o_pos), np.ascontiguousarray(o_vel), o_body, o_neck, np.asarray(half, np.float64),
+        idx, pos, vel, body, neck, fpos, use_focus, z, rates, bool(gaussian), u, params.quantize_step,
+        _max_lengths(params), params.visible_distance, far, too, params.ball_vel_far_length,
+        params.ball_vel_too_far_length, out.kind, out.dist, out.dir, out.dist_chg, out.dir_chg, out.ident,
+        out.chg, out.body_dir, out.head_dir)
+    return out
 
 
 def _slice(s: Sightings, sl: slice) -> Sightings:

@@ -134,7 +134,8 @@ def omission_probability(dist, far: float, too_far: float):
     """P(information dropped) = clamp((D - far) / (too_far - far), 0, 1) on reported D [m]."""
     with np.errstate(divide="ignore", invalid="ignore"):
         p = (np.asarray(dist, dtype=np.float64) - far) / (too_far - far)
-    return clip(np.nan_to_num(p, nan=0.0, posinf=1.0, neginf=0.0), 0.0, 1.0)
+    # NaN: absent object or far = too_far = inf (never dropped); +-inf: a step at far
+    return clip(np.where(np.isnan(p), 0.0, p), 0.0, 1.0)
 
 
 def _exact_direction(dx, dy, body, neck, idx):

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
 from .params import ServerParams
 from .see_message import SeeBatch
 from .sensor import CLOSE
@@ -106,6 +107,15 @@ class Tracker:
         if k == 0:
             return
         rows = self.rows(batch.observer_index)
+        if kernels.AVAILABLE and self.association == "global":
+            slot = np.empty(s.kind.shape, dtype=np.int64)
+            kernels.track_update(
+                rows, np.asarray(batch.observer_index, np.int64), s.kind, s.dist, s.dir, s.dist_chg, s.dir_chg,
+                s.ident, s.chg, s.body_dir, np.ascontiguousarray(self_pos), np.ascontiguousarray(self_vel),
+                np.asarray(face, np.float64), self.params.quantize_step, self._gate_speed, _TEAM, self.pos,
+                self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot)
+            self.last_assignment = (rows, slot, (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0))
+            return
         vis = s.kind != 0
         avg, err = unquantize_distance(np.where(vis, s.dist, 1.0), self.params.quantize_step)
         gdir = np.deg2rad(np.where(vis, s.dir, 0.0)) + face[:, None]
@@ -185,6 +195,8 @@ class Tracker:
             slot[r[win], j[win]] = wslot
             taken[r[win], wslot] = True
             pending[win] = False
+            if len(win) == len(idx):  # no double claims left: everyone got a slot
+                break
         if pending.any():
             left = np.zeros_like(anon)
             left[r[pending], j[pending]] = True

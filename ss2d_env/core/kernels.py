@@ -1,0 +1,298 @@
+"""Compiled (numba) kernels for the per-cycle hot path: the movables' see and the tracker update.
+
+They compute exactly what the numpy reference in :mod:`sensor` and :mod:`tracker` computes
+(same formulas, same order, the same pre-drawn random numbers), with glibc's ``log``/``exp``/
+``atan2`` called directly, so tokens are bit-identical to the numpy path and to rcssserver
+(tested on the recordings and on random states). Set ``SS2D_KERNELS=numpy`` to use the numpy
+reference instead; without numba installed the numpy path is used automatically.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+__all__ = ["AVAILABLE", "see_movables", "track_update"]
+
+try:  # pragma: no cover - exercised by whichever path is installed
+    if os.environ.get("SS2D_KERNELS", "").lower() == "numpy":
+        raise ImportError("disabled by SS2D_KERNELS=numpy")
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):  # noqa: D103 - a no-op decorator when numba is missing
+        def wrap(f):
+            return f
+
+        return wrap(args[0]) if args and callable(args[0]) else wrap
+
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+_RAD2DEG = 180.0 / math.pi
+_EPS = 1e-10
+_NAN = np.nan
+
+
+@njit(cache=True, nogil=True)
+def _wrap(a):
+    if a > _PI:
+        a -= _TWO_PI
+    if a < -_PI:
+        a += _TWO_PI
+    return a
+
+
+@njit(cache=True, nogil=True)
+def _qlogexp(x, q):
+    return math.exp(np.rint(math.log(x) / q) * q)
+
+
+@njit(cache=True, nogil=True)
+def _omission(dist, far, too):
+    p = (dist - far) / (too - far)
+    if p != p:  # NaN: never dropped
+        return 0.0
+    return min(max(p, 0.0), 1.0)
+
+
+@njit(cache=True, nogil=True)
+def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, neck, focus_pos, use_focus,
+                 gauss_z, gauss_rates, use_gauss, u, qstep, max_len, vis_dist, ident_far, ident_too,
+                 ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg, ident, chg,
+                 body_dir, head_dir):
+    """The 23 movables seen by K observers, each in its world ``pos[k]`` (K, 23, 2); fills (K, 23) outputs."""
+    k_n = o_pos.shape[0]
+    m_n = pos.shape[1]
+    for k in range(k_n):
+        ox, oy = o_pos[k, 0], o_pos[k, 1]
+        bk, nk = o_body[k], o_neck[k]
+        for j in range(m_n):
+            dx = pos[k, j, 0] - ox
+            dy = pos[k, j, 1] - oy
+            d = math.sqrt(dx * dx + dy * dy)
+            a = _wrap(math.atan2(dy, dx) - bk)
+            a = _wrap(a - nk)
+            inside = abs(a) < half[k] and d < max_len[j]
+            close = (not inside) and d <= vis_dist
+            kd = 1 if inside else (2 if close else 0)
+            if j == obs_idx[k]:
+                kd = 0
+            kind[k, j] = kd
+            ident[k, j] = False
+            chg[k, j] = False
+            dist_chg[k, j] = _NAN
+            dir_chg[k, j] = _NAN
+            body_dir[k, j] = _NAN
+            head_dir[k, j] = _NAN
+            if kd == 0:
+                dist[k, j] = _NAN
+                direction[k, j] = _NAN
+                continue
+            if use_focus:
+                fx = pos[k, j, 0] - focus_pos[k, 0]
+                fy = pos[k, j, 1] - focus_pos[k, 1]
+                f = math.sqrt(fx * fx + fy * fy)
+            else:
+                f = d
+            if use_gauss:
+                sigma = d * gauss_rates[0] + f * gauss_rates[1]
+                noisy = max(0.0, d + sigma * gauss_z[k, j])
+                if noisy == 0.0:
+                    dd = 0.0
+                else:
+                    mag = math.floor(math.log10(abs(noisy)))
+                    scale = 10.0 ** (5.0 - mag)
+                    dd = np.rint(noisy * scale) / scale
+            else:
+                qd = _qlogexp(d + _EPS, qstep)
+                qf = _qlogexp(f + _EPS, qstep)
+                obsd = max(0.0, d - ((f - qf) + (d - qd)) / 2.0)
+                dd = np.rint(obsd / 0.1) * 0.1
+            dist[k, j] = dd
+            direction[k, j] = np.rint(a * _RAD2DEG)
+            if kd != 1:
+                continue
+            shown = not (u[0, k, j] < _omission(dd, ident_far[j], ident_too[j]))
+            ident[k, j] = shown
+            if j == 0:
+                c = not (u[1, k, j] < _omission(dd, ball_chg_far, ball_chg_too))
+            else:
+                c = shown
+            chg[k, j] = c
+            if c:
+                if d == 0.0:
+                    dist_chg[k, j] = 0.0
+                    dir_chg[k, j] = 0.0
+                else:
+                    vrx = vel[k, j, 0] - o_vel[k, 0]
+                    vry = vel[k, j, 1] - o_vel[k, 1]
+                    ex = dx / d
+                    ey = dy / d
+                    r = vrx * ex + vry * ey
+                    w = ((vry * ex - vrx * ey) / d) * _RAD2DEG
+                    if use_gauss:
+                        dist_chg[k, j] = np.rint((r * dd / d) / 0.01) * 0.01
+                    else:
+                        dist_chg[k, j] = dd * (np.rint((r / d) / 0.02) * 0.02)
+                    dir_chg[k, j] = 0.0 if w == 0.0 else np.rint(w / 0.1) * 0.1
+            if shown and j > 0:
+                bd = _wrap((body[k, j] - bk) - nk)
+                hd = _wrap(((body[k, j] + neck[k, j]) - bk) - nk)
+                body_dir[k, j] = np.rint(bd * _RAD2DEG)
+                head_dir[k, j] = np.rint(hd * _RAD2DEG)
+
+
+@njit(cache=True, nogil=True)
+def _unquantize(seen, q):
+    lo_arg = seen - 0.05
+    if lo_arg <= 0.0:
+        lo = 0.0
+    else:
+        lo = math.exp((np.rint(math.log(max(lo_arg, 1e-10)) / q) - 0.5) * q)
+    hi = math.exp((np.rint(math.log(seen + 0.049999) / q) + 0.49999) * q)
+    return (lo + hi) * 0.5, (hi - lo) * 0.5
+
+
+@njit(cache=True, nogil=True)
+def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_in, chg_in, body_dir,
+                 self_pos, self_vel, face, qstep, gate_speed, team, t_pos, t_vel, t_body, t_err, counts,
+                 t_seen, t_ident, slot_out):
+    """Fold one see of K observers into their tracker rows (the 'global' association)."""
+    k_n, m_n = kind.shape
+    gx = np.zeros((k_n, m_n))
+    gy = np.zeros((k_n, m_n))
+    avg = np.zeros((k_n, m_n))
+    err = np.zeros((k_n, m_n))
+    cg = np.zeros((k_n, m_n))
+    sg = np.zeros((k_n, m_n))
+    taken = np.zeros((k_n, m_n), dtype=np.bool_)
+    n_anon = 0
+    for k in range(k_n):
+        for j in range(m_n):
+            slot_out[k, j] = -1
+            if kind[k, j] == 0:
+                continue
+            a, e = _unquantize(dist[k, j], qstep)
+            g = direction[k, j] * (_PI / 180.0) + face[k]
+            avg[k, j], err[k, j] = a, e
+            cg[k, j], sg[k, j] = math.cos(g), math.sin(g)
+            gx[k, j] = self_pos[k, 0] + a * cg[k, j]
+            gy[k, j] = self_pos[k, 1] + a * sg[k, j]
+            if j == 0 or ident_in[k, j]:
+                slot_out[k, j] = j
+                taken[k, j] = True
+            else:
+                n_anon += 1
+        taken[k, obs_idx[k]] = True
+        taken[k, 0] = True
+    if n_anon > 0:
+        # pairs (k, j) in row-major order, as the numpy reference enumerates them
+        pr = np.empty(n_anon, dtype=np.int64)
+        pj = np.empty(n_anon, dtype=np.int64)
+        n = 0
+        for k in range(k_n):
+            for j in range(m_n):
+                if kind[k, j] != 0 and j != 0 and not ident_in[k, j]:
+                    pr[n] = k
+                    pj[n] = j
+                    n += 1
+        cost = np.full((n_anon, m_n), np.inf)
+        base = np.zeros((n_anon, m_n), dtype=np.bool_)
+        for p in range(n_anon):
+            k, j = pr[p], pj[p]
+            row = rows[k]
+            for s in range(m_n):
+                ok = team[s] >= 0 and (kind[k, j] == 2 or team[s] == team[j])
+                base[p, s] = ok
+                if ok:
+                    pc = counts[0, row, s]
+                    gate = gate_speed * pc + 3.0 + 2.0 * t_err[row, s]
+                    ddx = t_pos[row, s, 0] - gx[k, j]
+                    ddy = t_pos[row, s, 1] - gy[k, j]
+                    dd = math.hypot(ddx, ddy)
+                    if dd <= gate:
+                        cost[p, s] = dd
+        pending = np.ones(n_anon, dtype=np.bool_)
+        pick = np.empty(n_anon, dtype=np.int64)
+        best = np.empty(n_anon)
+        claim = np.empty((k_n, m_n))
+        owner = np.empty((k_n, m_n), dtype=np.int64)
+        for _round in range(8):
+            n_live = 0
+            n_pending = 0
+            for k in range(k_n):
+                for s in range(m_n):
+                    claim[k, s] = np.inf
+                    owner[k, s] = -1
+            for p in range(n_anon):
+                pick[p] = -1
+                if not pending[p]:
+                    continue
+                n_pending += 1
+                k = pr[p]
+                bc, bs = np.inf, -1
+                for s in range(m_n):
+                    c = cost[p, s]
+                    if c < bc and not taken[k, s]:
+                        bc, bs = c, s
+                if bs < 0:
+                    continue
+                pick[p] = bs
+                best[p] = bc
+                n_live += 1
+                if bc < claim[k, bs]:  # strict: equal costs keep the first sighting
+                    claim[k, bs] = bc
+                    owner[k, bs] = p
+            if n_live == 0:
+                break
+            n_win = 0
+            for p in range(n_anon):
+                if pick[p] >= 0 and owner[pr[p], pick[p]] == p:
+                    slot_out[pr[p], pj[p]] = pick[p]
+                    taken[pr[p], pick[p]] = True
+                    pending[p] = False
+                    n_win += 1
+            if n_win == n_live:
+                break
+        for p in range(n_anon):  # no slot in the gate: the stalest free slot it may take
+            if not pending[p]:
+                continue
+            k = pr[p]
+            row = rows[k]
+            bs, bpc = -1, -1
+            for s in range(m_n):
+                if base[p, s] and not taken[k, s] and counts[0, row, s] > bpc:
+                    bs, bpc = s, counts[0, row, s]
+            if bs >= 0:
+                slot_out[k, pj[p]] = bs
+                taken[k, bs] = True
+    for k in range(k_n):
+        row = rows[k]
+        for j in range(m_n):
+            s = slot_out[k, j]
+            if s < 0:
+                continue
+            t_pos[row, s, 0] = gx[k, j]
+            t_pos[row, s, 1] = gy[k, j]
+            t_err[row, s] = err[k, j]
+            counts[0, row, s] = 0
+            counts[1, row, s] = 0
+            t_seen[row, s] = True
+            t_ident[row, s] = (j == 0) or ident_in[k, j]
+            if chg_in[k, j]:
+                a = avg[k, j]
+                w = dir_chg[k, j] * (_PI / 180.0) * a
+                dc = dist_chg[k, j]
+                t_vel[row, s, 0] = dc * cg[k, j] - w * sg[k, j] + self_vel[k, 0]
+                t_vel[row, s, 1] = dc * sg[k, j] + w * cg[k, j] + self_vel[k, 1]
+                counts[2, row, s] = 0
+            bd = body_dir[k, j]
+            if bd == bd:
+                t_body[row, s] = bd * (_PI / 180.0) + face[k]
+                counts[3, row, s] = 0

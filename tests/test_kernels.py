@@ -1,0 +1,59 @@
+"""The numba kernels compute exactly what the numpy reference computes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ss2d_env.core import kernels
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.see_message import see_full
+
+pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba kernels not installed")
+FIELDS = ("kind", "dist", "dir", "dist_chg", "dir_chg", "ident", "chg", "body_dir", "head_dir")
+
+
+def _see(monkeypatch, compiled: bool, seed: int, **kw):
+    monkeypatch.setattr(kernels, "AVAILABLE", compiled)
+    rng = np.random.default_rng(seed)
+    k = 9
+    pos = rng.uniform([-56, -38], [56, 38], (23, 2))
+    pos[5] = pos[3] + rng.uniform(-2, 2, 2)  # close objects, behind the observer too
+    vel = rng.uniform(-1, 1, (23, 2))
+    body = rng.uniform(-np.pi, np.pi, 23)
+    neck = rng.uniform(-np.pi / 2, np.pi / 2, 23)
+    obs = rng.choice(np.arange(1, 23), k, replace=False)
+    width = rng.integers(0, 3, k)
+    return see_full(ServerParams(), np.random.default_rng(seed + 1), observer_index=obs, pos=pos, vel=vel,
+                    body=body, neck=neck, view_width=width, with_landmarks=False, **kw).movables
+
+
+@pytest.mark.parametrize("mode", ["default", "focus", "gaussian"])
+@pytest.mark.parametrize("seed", range(25))
+def test_see_kernel_equals_numpy(monkeypatch, seed, mode):
+    kw = {}
+    if mode == "focus":
+        kw = {"focus_dist": np.linspace(0, 40, 9), "focus_dir": np.linspace(-0.5, 0.5, 9)}
+    if mode == "gaussian":
+        kw = {"gaussian": True}
+    a = _see(monkeypatch, True, seed, **kw)
+    b = _see(monkeypatch, False, seed, **kw)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_tracker_kernel_matches_numpy(monkeypatch):
+    runs = []
+    for compiled in (True, False):
+        monkeypatch.setattr(kernels, "AVAILABLE", compiled)
+        m = Match(MatchConfig(max_cycles=400), seed=11)
+        while not m.done:
+            m.step()
+        runs.append(m)
+    a, b = runs
+    np.testing.assert_array_equal(a.field.pos, b.field.pos)
+    np.testing.assert_array_equal(a.tracker.counts, b.tracker.counts)
+    np.testing.assert_array_equal(a.tracker.ident, b.tracker.ident)
+    np.testing.assert_allclose(a.tracker.pos, b.tracker.pos, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a.tracker.vel, b.tracker.vel, rtol=0, atol=1e-9)
