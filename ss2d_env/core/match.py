@@ -15,6 +15,7 @@ from .fastmath import clip
 from .field import BALL, N_OBJECTS, Field
 from .params import ServerParams, coerce_config, register_config_type
 from .referee import Referee
+from .sense_body import COMMAND_COUNTERS, sense_body
 from .see_message import SeeBatch, see_full
 from .sensor import advance_see_counter, deg2rad
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
@@ -89,6 +90,7 @@ class Match:
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
         self.last_see: SeeBatch | None = None
         self.caught = False
+        self.command_counts = np.zeros((N_OBJECTS, len(COMMAND_COUNTERS)), dtype=np.int64)
         self._kick_off(0)
         self._sense()
 
@@ -178,6 +180,11 @@ class Match:
             self.focus_dir[ext] = clip(deg2rad(focus[ext, 1]), -half[ext], half[ext])
         # change_view acts at once (the cone of the next see), the counter is not reset
         change = req_view >= 0
+        cc = self.command_counts
+        cc[:, _CV] += change & (req_view != self.view_width)
+        for code, col in ((DASH, _DASH), (TURN, _TURN), (KICK, _KICK), (CATCH, _CATCH)):
+            cc[:, col] += kind == code
+        cc[:, _TN] += neck_moment != 0.0
         self.view_width[change] = req_view[change]
         self.view_width[BALL] = 1
         half_now = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[self.view_width])
@@ -250,6 +257,15 @@ class Match:
         self.tracker.update(batch, f.pos[obs], f.vel[obs], face)
 
     # ------------------------------------------------------------------ views
+    def sense_body(self, index: int) -> dict:
+        """The sense_body values of player ``index`` (1..22) at the current cycle."""
+        f = self.field
+        counters = dict(zip(COMMAND_COUNTERS, self.command_counts[index].tolist()))
+        return sense_body(f.vel[index], float(f.body[index]), float(f.neck[index]), int(self.view_width[index]),
+                          float(f.stamina[index]), counters=counters, focus_dist=float(self.focus_dist[index]),
+                          focus_dir=float(self.focus_dir[index]),
+                          collision="player" if f.collided[index] else "none")
+
     def true_state(self) -> dict:
         """Copies of the true state (global frame): pos, vel [m, m/cycle], body, neck [rad]."""
         f = self.field
@@ -258,6 +274,8 @@ class Match:
                 "play_mode": self.referee.play_mode, "score": tuple(self.referee.score)}
 
 
+_KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
+                                         ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
 _SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
 
 
