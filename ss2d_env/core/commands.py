@@ -15,7 +15,7 @@ from .fastmath import clip
 from .params import ServerParams
 
 __all__ = ["Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "dash_accel", "kick_accel",
-           "turn_amount", "kickable"]
+           "turn_amount", "kickable", "catch_reach"]
 
 NONE, DASH, TURN, KICK, CATCH = 0, 1, 2, 3, 4
 N_PLAYERS = 22
@@ -70,6 +70,11 @@ def turn_amount(p: ServerParams, moment_deg: np.ndarray, speed: np.ndarray,
 def kickable(p: ServerParams, dist: np.ndarray) -> np.ndarray:
     """Ball within player_size + ball_size + kickable_margin [m]."""
     return dist <= p.player_size + p.ball_size + p.kickable_margin
+
+
+def catch_reach(p: ServerParams) -> float:
+    """Distance [m] within which a goalie catches: the far corner of its catchable area."""
+    return float(np.hypot(p.catchable_area_l, p.catchable_area_w / 2.0))
 
 
 def kick_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, power, dir_deg,

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .commands import CATCH, DASH, KICK, TURN, dash_accel, kick_accel, kickable, turn_amount
+from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
 from .fastmath import clip
 from .field import BALL, N_OBJECTS, Field
 from .params import ServerParams, coerce_config, register_config_type
@@ -159,7 +159,8 @@ class Match:
                 taker = int(np.argmin(np.hypot(*(mates[restart, 1:] - ball[restart]).T))) + 1
         opp = f.pos[1:].reshape(2, 11, 2)[::-1] * sign  # the other team, in each side's frame
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
-                                     restart_side=restart, taker=taker)
+                                     restart_side=restart, taker=taker,
+                                     taker_may_kick=ref.may_take())
         kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
         ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
         rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:])
@@ -223,7 +224,8 @@ class Match:
         f.neck[BALL] = 0.0
         dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
         for i in np.nonzero((kind == KICK) | (kind == CATCH))[0]:
-            if not kickable(p, dball[i - 1]):
+            reach_ok = dball[i - 1] <= catch_reach(p) if kind[i] == CATCH else kickable(p, dball[i - 1])
+            if not reach_ok:
                 continue
             side = 0 if i < 12 else 1
             if kind[i] == CATCH:

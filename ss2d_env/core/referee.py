@@ -21,6 +21,9 @@ PLAY_MODES = (
 )
 _RESTART_CLEAR = 9.15  # [m] opponents kept away at restarts
 _DROP_BALL_TIME = 100  # [cycles]
+# cycles a set play lasts at least before the taker may kick (players walk to their spots);
+# calibrated so that play_on is ~80 % of a game (real helios-base: 67-71 %, STATS.md)
+SET_PLAY_WAIT = {"kick_off": 40, "kick_in": 20, "corner_kick": 35, "goal_kick": 25, "free_kick": 15}
 
 
 class Referee:
@@ -40,6 +43,11 @@ class Referee:
     def half(self) -> int:
         """1 or 2 (normal time)."""
         return 1 if self.cycle <= self.params.half_cycles else 2
+
+    def may_take(self) -> bool:
+        """True once the current set play has waited long enough for the taker to kick."""
+        kind = self.play_mode.rsplit("_", 1)[0]
+        return self.mode_cycles >= SET_PLAY_WAIT.get(kind, 0)
 
     def set_play(self) -> bool:
         """True during a restart where only ``restart_side`` may kick."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..commands import CATCH, DASH, KICK, TURN, kick_power_for, kickable
+from ..commands import CATCH, DASH, KICK, TURN, catch_reach, kick_power_for, kickable
 from ..fastmath import clip
 from ..params import ServerParams
 
@@ -22,7 +22,7 @@ __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 # home positions (own frame, attacking +x) for kick-off and open play before the ball shift
 _F433 = np.array([
     [-50.0, 0.0], [-36.0, -20.0], [-38.0, -7.0], [-38.0, 7.0], [-36.0, 20.0],
-    [-20.0, -12.0], [-22.0, 0.0], [-20.0, 12.0], [-6.0, -22.0], [-4.0, 0.0], [-6.0, 22.0],
+    [-18.0, -12.0], [-22.0, 0.0], [-18.0, 12.0], [2.0, -22.0], [6.0, 0.0], [2.0, 22.0],
 ])
 _F442 = np.array([
     [-50.0, 0.0], [-30.0, -22.0], [-32.0, -8.0], [-32.0, 8.0], [-30.0, 22.0],
@@ -44,12 +44,16 @@ class TeamStyle:
     dribble_speed: float = 0.9  # [m/cycle] ball speed when dribbling
     dash_power: float = 100.0
     line_offset: float = 0.0  # [m] defensive line push
+    view_narrow_within: float = 15.0  # [m] ball distance below which the view is narrow
+    view_wide_beyond: float = 30.0  # [m] ... above which it is wide (normal in between)
+    walk_gain: float = 14.0  # dash power per metre to the target (walk near, run far)
+    press_from_x: float = -60.0  # [m, own frame] extra chasers only when the ball is beyond this
 
 
 STYLES = {
-    "possession": TeamStyle("possession", tuple(map(tuple, _F433)), 0.55, 0.35, 1, 20.0, 1.6, 0.8),
+    "possession": TeamStyle("possession", tuple(map(tuple, _F433)), 0.6, 0.35, 1, 26.0, 1.2, 0.8),
     "pressing": TeamStyle("pressing", tuple(map(tuple, _F442)), 0.65, 0.45, 2, 28.0, 0.6, 1.1,
-                          line_offset=6.0),
+                          line_offset=6.0, walk_gain=16.0, press_from_x=0.0),
 }
 
 
@@ -107,7 +111,8 @@ class ScriptedTeam:
             # opponents close to the pass line
             t = clip(((v.opp_pos - me) @ rel) / (dist * dist), 0.0, 1.0)
             closest = np.hypot(*(v.opp_pos - (me + t[:, None] * rel)).T).min()
-            score = (tgt[0] - me[0]) * 0.4 + min(closest, 8.0) * s.pass_bias - dist * 0.05
+            gain = tgt[0] - me[0]
+            score = gain * (0.6 if gain > 0 else 1.5) + min(closest, 8.0) * s.pass_bias - dist * 0.05
             if closest < 2.5:
                 score -= 20.0
             if score > best_score:
@@ -115,7 +120,7 @@ class ScriptedTeam:
         if best is not None and (pressed or best_score > 4.0 / s.pass_bias):
             tgt = v.mates_pos[best] + v.mates_vel[best] * 5.0
             dist = float(np.hypot(*(tgt - me)))
-            speed = min(p.ball_speed_max, 0.9 + 0.055 * dist)
+            speed = min(p.ball_speed_max, 1.2 + 0.065 * dist)
             return self._kick_to(i, v, tgt, speed)
         # dribble towards the goal, away from the nearest opponent
         away = me - v.opp_pos[int(np.argmin(opp_d))]
@@ -147,11 +152,15 @@ class TeamPair:
         self.follow_y = np.array([x.ball_follow_y for x in st])[:, None]
         self.line_offset = np.array([x.line_offset for x in st])[:, None]
         self.n_chasers = np.array([x.chasers for x in st])[:, None]
+        self.press_from_x = np.array([x.press_from_x for x in st])
         self.dash_power = np.array([x.dash_power for x in st])[:, None]
+        self.walk_gain = np.array([x.walk_gain for x in st])[:, None]
+        self.view_near = np.repeat([x.view_narrow_within for x in st], 11)
+        self.view_far = np.repeat([x.view_wide_beyond for x in st], 11)
         self._scan_sign = np.ones(22)
         self._not_goalie = np.arange(11)[None, :] != 0
 
-    def targets(self, ball: np.ndarray, opp: np.ndarray) -> np.ndarray:
+    def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
         """Formation targets (2, 11, 2) shifted with the ball (own frames)."""
         t = self.home.copy()
         bx, by = ball[:, 0:1], ball[:, 1:2]
@@ -163,26 +172,35 @@ class TeamPair:
         t[:, 1:, 0] = np.minimum(t[:, 1:, 0], np.maximum(last_opp + 1.0, bx + 1.0))
         t[:, :, 0] = clip(t[:, :, 0], -50.0, 50.0)
         t[:, :, 1] = clip(t[:, :, 1], -32.0, 32.0)
-        # goalie between ball and goal centre
+        # goalie between ball and goal centre; on a shot, to where the ball crosses its line
         t[:, 0, 0] = -50.5 + clip((bx[:, 0] + 40.0) * 0.05, 0.0, 3.0)
         t[:, 0, 1] = clip(by[:, 0] * 0.25, -6.0, 6.0)
+        if ball_vel is not None:
+            vx = ball_vel[:, 0]
+            shot = (vx < -0.5) & (bx[:, 0] < -20.0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cross_y = by[:, 0] + ball_vel[:, 1] * (t[:, 0, 0] - bx[:, 0]) / vx
+            t[:, 0, 1] = np.where(shot & (np.abs(cross_y) < 9.0), cross_y, t[:, 0, 1])
         return t
 
     def decide(self, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
-               rng: np.random.Generator, *, restart_side: int | None = None, taker=None):
+               rng: np.random.Generator, *, restart_side: int | None = None, taker=None,
+               taker_may_kick: bool = True):
         """Commands (kind, power, direction), each (2, 11), protocol units.
 
-        ``restart_side``: the side taking a set play (None in play_on); ``taker``: its player.
+        ``restart_side``: the side taking a set play (None in play_on); ``taker``: its player;
+        ``taker_may_kick``: False while the set play's waiting time runs.
         """
         p = self.params
         kind = np.full((2, 11), DASH, dtype=np.int8)
-        target = self.targets(ball_pos, opp_pos)
+        target = self.targets(ball_pos, opp_pos, ball_vel)
         rel_ball = ball_pos[:, None, :] - mates_pos
         dball = np.hypot(rel_ball[..., 0], rel_ball[..., 1])
         future = ball_pos + ball_vel * 3.0
         dfut = np.hypot(future[:, None, 0] - mates_pos[..., 0], future[:, None, 1] - mates_pos[..., 1])
         rank = np.argsort(np.argsort(np.where(self._not_goalie, dfut, np.inf), axis=1), axis=1)
-        chase = rank < self.n_chasers
+        n_chase = np.where(ball_pos[:, 0] > self.press_from_x, self.n_chasers[:, 0], 1)[:, None]
+        chase = rank < n_chase
         # the goalie comes out for balls in its own box
         box = (dball[:, 0] < 12.0) & (ball_pos[:, 0] < -36.0) & (np.abs(ball_pos[:, 1]) < 20.0)
         chase[box] = False
@@ -194,7 +212,7 @@ class TeamPair:
         target = np.where(chase[..., None], future[:, None, :], target)
         rel_t = target - mates_pos
         dist_t = np.hypot(rel_t[..., 0], rel_t[..., 1])
-        power = np.minimum(dist_t * 12.0, self.dash_power)  # walk to spots, run when far
+        power = np.minimum(dist_t * self.walk_gain, self.dash_power)  # walk to spots, run when far
         err = np.rad2deg(_wrap(np.arctan2(rel_t[..., 1], rel_t[..., 0]) - mates_body))
         speed = np.hypot(mates_vel[..., 0], mates_vel[..., 1])
         tol = np.where(dist_t < 3.0, 60.0, 20.0)
@@ -204,10 +222,13 @@ class TeamPair:
         power[(dist_t <= 0.8) & ~turn] = 0.0
         direction = np.zeros((2, 11))
         can = kickable(p, dball)
+        # the goalie catches within its catchable area (1.2 m x 1 m in front, ~1.3 m reach)
+        in_box = (ball_pos[:, 0] < -36.0) & (np.abs(ball_pos[:, 1]) < 20.0)
+        can[:, 0] |= in_box & (dball[:, 0] <= catch_reach(p))
         if restart_side is not None:
             can[1 - restart_side] = False
             can[restart_side] = False
-            can[restart_side, taker] = kickable(p, dball[restart_side, taker])
+            can[restart_side, taker] = taker_may_kick and kickable(p, dball[restart_side, taker])
         for side, i in zip(*np.nonzero(can)):
             view = TeamView(ball_pos[side], ball_vel[side], mates_pos[side], mates_vel[side],
                             mates_body[side], opp_pos[side])
@@ -224,11 +245,13 @@ class TeamPair:
                       see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """HELIOS-like looking for the 22 players: (view width request, turn_neck moment [deg]).
 
-        Width (``View_Tactical``): wide beyond 40 m from the ball, normal beyond 20 m, else
-        narrow. Neck: after each see, swing to the other side of the body so that successive
+        Width (``View_Tactical``-like): wide beyond ``view_wide_beyond`` from the ball, normal
+        beyond ``view_narrow_within``, else narrow. HELIOS's own thresholds are 40/20 m, but with
+        its other behaviours it ends at 29/43/28 % narrow/normal/wide (STATS.md); the style
+        defaults 15/30 m are calibrated to reproduce those shares on our games. Neck: after each see, swing to the other side of the body so that successive
         cones tile the body's +-90 deg range (HELIOS scans with a median 58 deg neck move).
         """
-        req = np.where(ball_dist > 40.0, 2, np.where(ball_dist > 20.0, 1, 0)).astype(np.int8)
+        req = np.where(ball_dist > self.view_far, 2, np.where(ball_dist > self.view_near, 1, 0)).astype(np.int8)
         half = np.asarray((30.0, 60.0, 90.0))[width]
         amp = clip(90.0 - half * 0.5, 30.0, 75.0)
         self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
