@@ -271,8 +271,11 @@ def _score_chunk(records: list[dict], params: ServerParams, seed: int, rep: Fide
         recorded = _recorded_tokens(rec)
         tally.lists += 1
         gauss = rec["run"] == "gauss"
+        # the team may be dropped at random beyond team_far_length (gaussian noise can push D
+        # there): compare teams where both messages show one, judge the omission by the rule
         same = len(pred) == len(recorded) and all(
-            p["kind"] == r["kind"] and p.get("team") == r.get("team") for p, (r, _) in zip(pred, recorded))
+            p["kind"] == r["kind"] and (p.get("team") == r.get("team") or "team" not in p or "team" not in r)
+            for p, (r, _) in zip(pred, recorded))
         if not same:
             _note(rep, rec, "object_list", [o["name"] for o, _ in recorded], [o["name"] for o in pred])
             continue
@@ -313,6 +316,9 @@ def _player_slots(pred: list[dict]) -> dict[int, int]:
 
 def _check_identity(rep: FidelityReport, rec: dict, p: dict, r: dict) -> None:
     d = float(r["dist"])
+    if "team" not in r and d <= 125.096:
+        rep.violations += 1
+        _note(rep, rec, f"{r['name']}.team", "omitted", f"D={d}")
     shown = "unum" in r
     if shown and d >= 40.0 or (not shown and d <= 20.0):
         rep.violations += 1

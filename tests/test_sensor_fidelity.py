@@ -13,22 +13,15 @@ from ss2d_env.fidelity import read_records, score_records
 
 from .conftest import DATA, shared_file
 
-# rcssserver line directions (l l/l r/l t/l b) at an exact x.5 deg gaze angle: 9 of 5,276
-# line tokens in the exact frames of see_public; see docs/sensor.md ("known differences")
-LINE_DIR_KNOWN = 9
-
-
-def _exact_checks(rep, *, full: bool):
+def _exact_checks(rep, *, full: bool = True):
+    """Bit-exact truth: every object list and every token identical to the real server's."""
     ex = rep.as_dict()["truth_exact"]
     assert ex["messages"] > 0
     assert ex["object_lists"] == 1.0
-    for cls in ("dist", "chg", "bodyhead"):
+    for cls in ("dist", "dir", "chg", "bodyhead"):
         m, t = ex["counts"][cls]
-        assert m == t, f"{cls}: {t - m} exact-frame mismatches"
-    m, t = ex["counts"]["dir"]
-    bad = [x for x in rep.mismatches if x["exact"]]
-    assert all(x["what"].split(".")[0] in ("l l", "l r", "l t", "l b") for x in bad), bad[:5]
-    assert t - m <= (LINE_DIR_KNOWN if full else 0)
+        assert t > 0 and m == t, f"{cls}: {t - m} exact-frame mismatches"
+    assert not [x for x in rep.mismatches if x["exact"]]
     assert rep.violations == 0
 
 

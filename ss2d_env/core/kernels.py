@@ -39,7 +39,7 @@ _EPS = 1e-10
 _NAN = np.nan
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wrap(a):
     if a > _PI:
         a -= _TWO_PI
@@ -48,12 +48,12 @@ def _wrap(a):
     return a
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _qlogexp(x, q):
     return math.exp(np.rint(math.log(x) / q) * q)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _omission(dist, far, too):
     p = (dist - far) / (too - far)
     if p != p:  # NaN: never dropped
@@ -61,11 +61,11 @@ def _omission(dist, far, too):
     return min(max(p, 0.0), 1.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, neck, focus_pos, use_focus,
                  gauss_z, gauss_rates, use_gauss, u, qstep, max_len, vis_dist, ident_far, ident_too,
-                 ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg, ident, chg,
-                 body_dir, head_dir):
+                 team_far, team_too, ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg,
+                 ident, chg, body_dir, head_dir, team):
     """The 23 movables seen by K observers, each in its world ``pos[k]`` (K, 23, 2); fills (K, 23) outputs."""
     k_n = o_pos.shape[0]
     m_n = pos.shape[1]
@@ -86,6 +86,7 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
             kind[k, j] = kd
             ident[k, j] = False
             chg[k, j] = False
+            team[k, j] = False
             dist_chg[k, j] = _NAN
             dir_chg[k, j] = _NAN
             body_dir[k, j] = _NAN
@@ -119,6 +120,10 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
             if kd != 1:
                 continue
             shown = not (u[0, k, j] < _omission(dd, ident_far[j], ident_too[j]))
+            if j > 0:  # players: the team name first (beyond team_too_far_length it is dropped)
+                t_shown = not (u[1, k, j] < _omission(dd, team_far[j], team_too[j]))
+                team[k, j] = t_shown
+                shown = shown and t_shown
             ident[k, j] = shown
             if j == 0:
                 c = not (u[1, k, j] < _omission(dd, ball_chg_far, ball_chg_too))
@@ -148,7 +153,7 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                 head_dir[k, j] = np.rint(hd * _RAD2DEG)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _unquantize(seen, q):
     lo_arg = seen - 0.05
     if lo_arg <= 0.0:
@@ -159,9 +164,9 @@ def _unquantize(seen, q):
     return (lo + hi) * 0.5, (hi - lo) * 0.5
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_in, chg_in, body_dir,
-                 self_pos, self_vel, face, qstep, gate_speed, team, t_pos, t_vel, t_body, t_err, counts,
+                 team_in, self_pos, self_vel, face, qstep, gate_speed, team, t_pos, t_vel, t_body, t_err, counts,
                  t_seen, t_ident, slot_out):
     """Fold one see of K observers into their tracker rows (the 'global' association)."""
     k_n, m_n = kind.shape
@@ -208,7 +213,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
             k, j = pr[p], pj[p]
             row = rows[k]
             for s in range(m_n):
-                ok = team[s] >= 0 and (kind[k, j] == 2 or team[s] == team[j])
+                ok = team[s] >= 0 and (kind[k, j] == 2 or not team_in[k, j] or team[s] == team[j])
                 base[p, s] = ok
                 if ok:
                     pc = counts[0, row, s]

@@ -116,8 +116,8 @@ def see_full(
             o_pos, o_vel, o_body, o_neck, half, pos, vel,
             qstep=params.quantize_step, max_length=_max_lengths(params),
             ident_far=_ident_lengths(params), chg_far=_ball_chg_lengths(params),
-            chg_follows_ident=_CHG_FOLLOWS, gaussian=gauss_m, obj_body=body, obj_neck=neck,
-            exclude=exclude, **common,
+            chg_follows_ident=_CHG_FOLLOWS, team_far=_team_lengths(params), gaussian=gauss_m,
+            obj_body=body, obj_neck=neck, exclude=exclude, **common,
         )
         s_all.body_dir[:, 0] = np.nan
         s_all.head_dir[:, 0] = np.nan
@@ -134,6 +134,13 @@ def _max_lengths(p: ServerParams) -> np.ndarray:
     out = np.full(N_OBJECTS, p.player_max_observation_length)
     out[0] = p.ball_max_observation_length
     return out
+
+
+def _team_lengths(p: ServerParams):
+    far = np.full(N_OBJECTS, p.team_far_length)
+    too = np.full(N_OBJECTS, p.team_too_far_length)
+    far[0] = too[0] = np.inf  # the ball has no team
+    return far, too
 
 
 def _ident_lengths(p: ServerParams):
@@ -159,23 +166,25 @@ def _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx,
     u = rng.random((2,) + shape)
     out = Sightings(np.empty(shape, np.int8), np.empty(shape), np.empty(shape), np.empty(shape),
                     np.empty(shape), np.empty(shape, bool), np.empty(shape, bool), np.empty(shape),
-                    np.empty(shape))
+                    np.empty(shape), np.empty(shape, bool))
     far, too = _ident_lengths(params)
+    tfar, ttoo = _team_lengths(params)
     rates = np.array([params.dist_noise_rate, params.focus_dist_noise_rate])
     use_focus = focus_pos is not None
     fpos = focus_pos if use_focus else np.zeros((1, 2))
     kernels.see_movables(
         np.ascontiguousarray(o_pos), np.ascontiguousarray(o_vel), o_body, o_neck, np.asarray(half, np.float64),
         idx, pos, vel, body, neck, fpos, use_focus, z, rates, bool(gaussian), u, params.quantize_step,
-        _max_lengths(params), params.visible_distance, far, too, params.ball_vel_far_length,
+        _max_lengths(params), params.visible_distance, far, too, tfar, ttoo, params.ball_vel_far_length,
         params.ball_vel_too_far_length, out.kind, out.dist, out.dir, out.dist_chg, out.dir_chg, out.ident,
-        out.chg, out.body_dir, out.head_dir)
+        out.chg, out.body_dir, out.head_dir, out.team)
     return out
 
 
 def _slice(s: Sightings, sl: slice) -> Sightings:
     return Sightings(s.kind[:, sl], s.dist[:, sl], s.dir[:, sl], s.dist_chg[:, sl], s.dir_chg[:, sl],
-                     s.ident[:, sl], s.chg[:, sl], s.body_dir[:, sl], s.head_dir[:, sl])
+                     s.ident[:, sl], s.chg[:, sl], s.body_dir[:, sl], s.head_dir[:, sl],
+                     None if s.team is None else s.team[:, sl])
 
 
 def fmt_num(x: float) -> str:
@@ -257,6 +266,11 @@ def message_objects(
         side = 0 if j < 11 else 1
         unum = j % 11 + 1
         team = team_names[side]
+        if s.team is not None and not s.team[k, j]:
+            out.append(_entry("p", "player", s, k, j, tokens=tokens))
+            if tokens:
+                out[-1]["_slot"] = int(j) + 1
+            continue
         if s.ident[k, j]:
             goalie = unum == goalies[side]
             name = f'p "{team}" {unum}' + (" goalie" if goalie else "")

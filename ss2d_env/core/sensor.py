@@ -162,6 +162,7 @@ class Sightings:
     chg: np.ndarray
     body_dir: np.ndarray | None = None
     head_dir: np.ndarray | None = None
+    team: np.ndarray | None = None  # (K, M) bool: the team name is shown (players)
 
 
 def _wrap_fast(a: np.ndarray) -> np.ndarray:
@@ -187,6 +188,7 @@ def see_objects(
     chg_far: tuple | None,
     rng: np.random.Generator,
     chg_follows_ident=None,
+    team_far: tuple | None = None,
     focus_pos: np.ndarray | None = None,
     gaussian: tuple[float, float] | None = None,
     obj_body: np.ndarray | None = None,
@@ -208,6 +210,10 @@ def see_objects(
             follow their identity (ball, landmarks); None = changes always follow identity.
         chg_follows_ident: bool or (M,) bool, which objects' changes go with the identity
             (players); default: all when ``chg_far`` is None, none otherwise.
+        team_far: (far, too_far) [m] for dropping the team name (and with it everything but
+            distance and direction), scalars or (M,); None = always shown. Drawn from the
+            second uniform of each element, which objects whose changes follow the identity
+            do not otherwise use.
         rng: draws for the omissions and the gaussian noise.
         focus_pos: (K, 2) focus point [m]; None = the observer (default focus).
         gaussian: (dist_noise_rate, focus_dist_noise_rate) for v19 gaussian_see, else None.
@@ -273,6 +279,10 @@ def see_objects(
     # identity and changes (random omissions on the reported distance)
     u = rng.random((2, k, m))
     ident = seen & ~(u[0] < omission_probability(dist, *ident_far))
+    team = None
+    if team_far is not None:
+        team = seen & ~(u[1] < omission_probability(dist, *team_far))
+        ident &= team
     if chg_far is None:
         chg = ident.copy()
     else:
@@ -309,7 +319,7 @@ def see_objects(
     dist_chg[nchg] = np.nan
     dir_chg[nchg] = np.nan
 
-    out = Sightings(kind, dist, direction, dist_chg, dir_chg, ident, chg)
+    out = Sightings(kind, dist, direction, dist_chg, dir_chg, ident, chg, team=team)
     if obj_body is not None:
         on = 0.0 if obj_neck is None else obj_neck
         bdir = obj_body - body_c
@@ -351,34 +361,43 @@ class LineSightings:
 
 
 def see_lines(obs_pos, body, neck, params: ServerParams | None = None) -> LineSightings:
-    """Pitch lines along the gaze ray (SENSOR_NOTES 2.3): at most 1 inside the pitch, 2 outside."""
+    """Pitch lines along the gaze ray (SENSOR_NOTES 2.3): at most 1 inside the pitch, 2 outside.
+
+    For each line, the normal points from the observer towards it (flipped when the observer is
+    beyond the line); ``alpha = wrap((normal - body) - neck)``; a line is seen if
+    ``|alpha| < 90 deg`` and the gaze ray meets the segment. Distance along the ray
+    ``Q(exp(Q(ln|perp / cos alpha|, 0.01)), 0.1)``; direction ``rint(deg(alpha -+ pi/2))`` (the
+    quarter turn is taken in radians before rounding, as rcssserver does: this decides ties).
+    """
     p = params or _DEFAULT_PARAMS
     hl, hw = p.pitch_length / 2.0, p.pitch_width / 2.0
     obs_pos = np.asarray(obs_pos, dtype=np.float64)
-    k = obs_pos.shape[0]
-    head = wrap_rad(np.asarray(body, dtype=np.float64) + np.asarray(neck, dtype=np.float64))
     ox, oy = obs_pos[:, 0:1], obs_pos[:, 1:2]
-    # signed perpendicular distance from the observer to each line, positive when inside
-    perp = np.concatenate([ox + hl, hl - ox, oy + hw, hw - oy], axis=1)
-    # the normal is taken from the observer towards the line (flipped when outside it)
-    normal = np.where(perp >= 0.0, _LINE_NORMAL[None, :], _LINE_NORMAL[None, :] + _PI)
-    alpha = wrap_rad(normal - head[:, None])  # (K, 4)
-    cos_a = np.cos(alpha)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ray = np.abs(perp) / cos_a  # distance along the gaze ray to the line
-        hx = ox + ray * np.cos(head)[:, None]
-        hy = oy + ray * np.sin(head)[:, None]
-    along = np.concatenate([hy[:, 0:2], hx[:, 2:4]], axis=1)
+    body = np.asarray(body, dtype=np.float64)[:, None]
+    neck = np.asarray(neck, dtype=np.float64)[:, None]
+    # signed offset from the observer to each line (line coordinate - own coordinate)
+    p2l = np.concatenate([-hl - ox, hl - ox, -hw - oy, hw - oy], axis=1)
+    beyond = np.concatenate([ox < -hl, ox > hl, oy < -hw, oy > hw], axis=1)
+    normal = np.where(beyond, _LINE_NORMAL[None, :] + _PI, _LINE_NORMAL[None, :])
+    normal = np.where(normal > _PI, normal - _TWO_PI, normal)
+    alpha = wrap_rad(normal - body - neck)  # (K, 4)
+    facing = np.abs(alpha) < _PI / 2.0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        offset = p2l * np.tan(alpha)
+    # where the gaze ray meets the line: y on the vertical lines, x on the horizontal ones
+    hit = np.concatenate([oy - offset[:, 0:2], ox + offset[:, 2:4]], axis=1)
     limit = np.array([hw, hw, hl, hl])
-    hits = (np.abs(alpha) < _PI / 2.0) & (np.abs(along) <= limit) & np.isfinite(ray)
+    hits = facing & (hit >= -limit) & (hit <= limit)
     inside = (np.abs(ox[:, 0]) < hl) & (np.abs(oy[:, 0]) < hw)
     max_lines = np.where(inside, 1, 2)
     order = np.cumsum(hits, axis=1)
     seen = hits & (order <= max_lines[:, None])
-    dist = quantize(_quantized_log_exp(np.abs(ray) + _EPS, p.quantize_step_l), 0.1)
-    deg = rad2deg(alpha)
-    direction = np.where(deg > 0.0, np.rint(deg - 90.0), np.rint(deg + 90.0))
-    del k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ray = np.abs(p2l / np.cos(alpha))
+    ray = np.where(seen, ray, 1.0)
+    dist = quantize(_quantized_log_exp(ray + _EPS, p.quantize_step_l), 0.1)
+    quarter = np.where(alpha > 0.0, alpha - _PI * 0.5, alpha + _PI * 0.5)
+    direction = np.rint(quarter * _RAD2DEG)
     return LineSightings(seen, np.where(seen, dist, np.nan), np.where(seen, direction, np.nan))
 
 

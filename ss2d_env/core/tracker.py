@@ -7,7 +7,7 @@ refreshed, capped at 1000 like librcsc). It does no extrapolation: that is the e
 
 Seen distances are un-quantised with librcsc's table rule (interval midpoint, half-width as
 error) and directions added to the observer's head direction. Players seen without a uniform
-number (and anonymous close ``(P)``) are associated to the nearest remembered slot of their
+number (and anonymous close ``(P)`` or team-less ``(p)``, any team) are associated to the nearest remembered slot of their
 team (any team for ``(P)``) within librcsc's ``checkTeamPlayer`` gate
 ``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` [m] (speed reach,
 2 m heard error, 1 m self error); with no slot in the gate, the stalest free slot is taken.
@@ -34,6 +34,10 @@ _TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
 # which slot may take a numberless sighting at message column j (seen "p TeamX" players)
 _TEAM_OK = (_TEAM[None, :] == _TEAM[:, None]) & (_TEAM[:, None] >= 0)
 _PLAYER_SLOTS = _TEAM >= 0
+
+
+def _team_shown(s) -> np.ndarray:
+    return s.team if s.team is not None else np.ones(s.kind.shape, dtype=bool)
 
 
 def unquantize_distance(seen, qstep: float):
@@ -111,7 +115,7 @@ class Tracker:
             slot = np.empty(s.kind.shape, dtype=np.int64)
             kernels.track_update(
                 rows, np.asarray(batch.observer_index, np.int64), s.kind, s.dist, s.dir, s.dist_chg, s.dir_chg,
-                s.ident, s.chg, s.body_dir, np.ascontiguousarray(self_pos), np.ascontiguousarray(self_vel),
+                s.ident, s.chg, s.body_dir, _team_shown(s), np.ascontiguousarray(self_pos), np.ascontiguousarray(self_vel),
                 np.asarray(face, np.float64), self.params.quantize_step, self._gate_speed, _TEAM, self.pos,
                 self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot)
             self.last_assignment = (rows, slot, (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0))
@@ -131,7 +135,7 @@ class Tracker:
             ar = np.arange(k)
             taken[ar, batch.observer_index] = True
             taken[:, 0] = True
-            close = s.kind == CLOSE
+            close = (s.kind == CLOSE) | ~_team_shown(s)  # any player slot may take it
             if self.association == "global":
                 self._associate_global(rows, anon, close, gx, gy, taken, slot)
             else:
