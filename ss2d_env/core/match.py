@@ -14,6 +14,7 @@ from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_acc
 from .fastmath import clip
 from .field import BALL, N_OBJECTS, Field
 from .params import ServerParams, coerce_config, register_config_type
+from .localization import localize_batch
 from .referee import Referee
 from .sense_body import COMMAND_COUNTERS, sense_body
 from .see_message import SeeBatch, see_full
@@ -42,6 +43,7 @@ class MatchConfig:
     team_names: tuple = ("TeamA", "TeamB")
     sensor_mode: str = "quantize"  # "quantize" (default focus or focus point) or "gaussian"
     landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
+    self_localization: bool = False  # observers localise from flags (needs landmarks) instead of exact pose
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
 
     def __post_init__(self) -> None:
@@ -54,6 +56,8 @@ class MatchConfig:
             raise ValueError(f"MatchConfig.sensor_mode must be one of {SENSOR_MODES}, got {self.sensor_mode!r}")
         if len(self.team_names) != 2 or not all(isinstance(t, str) and t for t in self.team_names):
             raise ValueError("MatchConfig.team_names must be two non-empty strings")
+        if self.self_localization and not self.landmarks:
+            raise ValueError("MatchConfig.self_localization needs landmarks=True (flags to localise from)")
         if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
             raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
 
@@ -87,6 +91,7 @@ class Match:
         self.focus_dir = np.zeros(N_OBJECTS)
         self.observers = np.arange(1, N_OBJECTS)
         self.tracker = Tracker(p, self.observers)
+        self.self_estimate = np.full((N_OBJECTS, 2), np.nan)  # localised own positions (option)
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
         self.last_see: SeeBatch | None = None
         self.caught = False
@@ -255,8 +260,13 @@ class Match:
             gaussian=self.config.sensor_mode == "gaussian", with_landmarks=self.config.landmarks,
         )
         self.last_see = batch
-        face = f.body[obs] + f.neck[obs]
-        self.tracker.update(batch, f.pos[obs], f.vel[obs], face)
+        self_pos, face = f.pos[obs], f.body[obs] + f.neck[obs]
+        if self.config.self_localization:
+            est, est_face, ok = localize_batch(batch)
+            self_pos = np.where(ok[:, None], est, self_pos)  # no line/flag in view: keep the last pose
+            face = np.where(ok, est_face, face)
+            self.self_estimate[obs[ok]] = est[ok]
+        self.tracker.update(batch, self_pos, f.vel[obs], face)
 
     # ------------------------------------------------------------------ views
     def sense_body(self, index: int) -> dict:
