@@ -62,19 +62,21 @@ def _omission(dist, far, too):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, neck, focus_pos, use_focus,
+def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, neck, shared, focus_pos, use_focus,
                  gauss_z, gauss_rates, use_gauss, u, qstep, max_len, vis_dist, ident_far, ident_too,
                  team_far, team_too, ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg,
                  ident, chg, body_dir, head_dir, team):
-    """The 23 movables seen by K observers, each in its world ``pos[k]`` (K, 23, 2); fills (K, 23) outputs."""
+    """The 23 movables seen by K observers; world ``pos[wi]`` (W, 23, 2) with wi = 0 if ``shared``
+    else k; fills the (K, 23) outputs."""
     k_n = o_pos.shape[0]
     m_n = pos.shape[1]
     for k in range(k_n):
+        wi = 0 if shared else k
         ox, oy = o_pos[k, 0], o_pos[k, 1]
         bk, nk = o_body[k], o_neck[k]
         for j in range(m_n):
-            dx = pos[k, j, 0] - ox
-            dy = pos[k, j, 1] - oy
+            dx = pos[wi, j, 0] - ox
+            dy = pos[wi, j, 1] - oy
             d = math.sqrt(dx * dx + dy * dy)
             a = _wrap(math.atan2(dy, dx) - bk)
             a = _wrap(a - nk)
@@ -96,8 +98,8 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                 direction[k, j] = _NAN
                 continue
             if use_focus:
-                fx = pos[k, j, 0] - focus_pos[k, 0]
-                fy = pos[k, j, 1] - focus_pos[k, 1]
+                fx = pos[wi, j, 0] - focus_pos[k, 0]
+                fy = pos[wi, j, 1] - focus_pos[k, 1]
                 f = math.sqrt(fx * fx + fy * fy)
             else:
                 f = d
@@ -135,8 +137,8 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                     dist_chg[k, j] = 0.0
                     dir_chg[k, j] = 0.0
                 else:
-                    vrx = vel[k, j, 0] - o_vel[k, 0]
-                    vry = vel[k, j, 1] - o_vel[k, 1]
+                    vrx = vel[wi, j, 0] - o_vel[k, 0]
+                    vry = vel[wi, j, 1] - o_vel[k, 1]
                     ex = dx / d
                     ey = dy / d
                     r = vrx * ex + vry * ey
@@ -147,8 +149,8 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                         dist_chg[k, j] = dd * (np.rint((r / d) / 0.02) * 0.02)
                     dir_chg[k, j] = 0.0 if w == 0.0 else np.rint(w / 0.1) * 0.1
             if shown and j > 0:
-                bd = _wrap((body[k, j] - bk) - nk)
-                hd = _wrap(((body[k, j] + neck[k, j]) - bk) - nk)
+                bd = _wrap((body[wi, j] - bk) - nk)
+                hd = _wrap(((body[wi, j] + neck[wi, j]) - bk) - nk)
                 body_dir[k, j] = np.rint(bd * _RAD2DEG)
                 head_dir[k, j] = np.rint(hd * _RAD2DEG)
 

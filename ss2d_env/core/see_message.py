@@ -159,9 +159,9 @@ def _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx,
     """The numba kernel for ball + players; the same random draws in the same order as numpy."""
     k = len(idx)
     shape = (k, N_OBJECTS)
-    if pos.ndim == 2:  # one world shared by all observers (zero-stride views, no copies)
-        pos, vel = np.broadcast_to(pos, (k,) + pos.shape), np.broadcast_to(vel, (k,) + vel.shape)
-        body, neck = np.broadcast_to(body, shape), np.broadcast_to(neck, shape)
+    shared = pos.ndim == 2  # one world for all observers
+    if shared:
+        pos, vel, body, neck = pos[None], vel[None], body[None], neck[None]
     z = rng.standard_normal(shape) if gaussian else np.zeros((1, 1))
     u = rng.random((2,) + shape)
     out = Sightings(np.empty(shape, np.int8), np.empty(shape), np.empty(shape), np.empty(shape),
@@ -174,7 +174,7 @@ def _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx,
     fpos = focus_pos if use_focus else np.zeros((1, 2))
     kernels.see_movables(
         np.ascontiguousarray(o_pos), np.ascontiguousarray(o_vel), o_body, o_neck, np.asarray(half, np.float64),
-        idx, pos, vel, body, neck, fpos, use_focus, z, rates, bool(gaussian), u, params.quantize_step,
+        idx, pos, vel, body, neck, shared, fpos, use_focus, z, rates, bool(gaussian), u, params.quantize_step,
         _max_lengths(params), params.visible_distance, far, too, tfar, ttoo, params.ball_vel_far_length,
         params.ball_vel_too_far_length, out.kind, out.dist, out.dir, out.dist_chg, out.dir_chg, out.ident,
         out.chg, out.body_dir, out.head_dir, out.team)
