@@ -43,11 +43,13 @@ def test_see_kernel_equals_numpy(monkeypatch, seed, mode):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
 
 
-def test_tracker_kernel_matches_numpy(monkeypatch):
+@pytest.mark.parametrize("association", ["sequential", "global"])
+def test_tracker_kernel_matches_numpy(monkeypatch, association):
     runs = []
     for compiled in (True, False):
         monkeypatch.setattr(kernels, "AVAILABLE", compiled)
         m = Match(MatchConfig(max_cycles=400), seed=11)
+        m.tracker.association = association
         while not m.done:
             m.step()
         runs.append(m)

@@ -169,8 +169,12 @@ def _unquantize(seen, q):
 @njit(cache=True, nogil=True, error_model="numpy")
 def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_in, chg_in, body_dir,
                  team_in, self_pos, self_vel, face, qstep, gate_speed, team, t_pos, t_vel, t_body, t_err, counts,
-                 t_seen, t_ident, slot_out):
-    """Fold one see of K observers into their tracker rows (the 'global' association)."""
+                 t_seen, t_ident, slot_out, sequential):
+    """Fold one see of K observers into their tracker rows.
+
+    ``sequential``: librcsc's order (message order, nearest free slot in the gate, else the
+    stalest); otherwise the 'global' nearest-pairs-first rounds.
+    """
     k_n, m_n = kind.shape
     gx = np.zeros((k_n, m_n))
     gy = np.zeros((k_n, m_n))
@@ -226,11 +230,28 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                     if dd <= gate:
                         cost[p, s] = dd
         pending = np.ones(n_anon, dtype=np.bool_)
+        if sequential:
+            for p in range(n_anon):  # row-major = per observer, in message order
+                k, j = pr[p], pj[p]
+                bc, bs = np.inf, -1
+                for s in range(m_n):
+                    c = cost[p, s]
+                    if c < bc and not taken[k, s]:
+                        bc, bs = c, s
+                if bs < 0:  # nothing in the gate: the stalest free slot it may take
+                    bpc = -1
+                    for s in range(m_n):
+                        if base[p, s] and not taken[k, s] and counts[0, rows[k], s] > bpc:
+                            bs, bpc = s, counts[0, rows[k], s]
+                if bs >= 0:
+                    slot_out[k, j] = bs
+                    taken[k, bs] = True
+                pending[p] = False
         pick = np.empty(n_anon, dtype=np.int64)
         best = np.empty(n_anon)
         claim = np.empty((k_n, m_n))
         owner = np.empty((k_n, m_n), dtype=np.int64)
-        for _round in range(8):
+        for _round in range(0 if sequential else 8):
             n_live = 0
             n_pending = 0
             for k in range(k_n):

@@ -11,9 +11,9 @@ number (and anonymous close ``(P)`` or team-less ``(p)``, any team) are associat
 team (any team for ``(P)``) within librcsc's ``checkTeamPlayer`` gate
 ``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` [m] (speed reach,
 2 m heard error, 1 m self error); with no slot in the gate, the stalest free slot is taken.
-``association="sequential"`` assigns in message order as librcsc does; the default ``"global"``
-assigns nearest pairs first for all observers at once (order-free and vectorised; measured
-66.4 % vs 67.5 % correct identities on anonymous sightings, see docs/sensor.md).
+The default ``association="sequential"`` assigns in message order as librcsc does;
+``"global"`` assigns nearest pairs first (order-free). Measured on simulated games: 65 % vs
+60-62 % of numberless sightings given their true identity (docs/tracker.md).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def unquantize_distance(seen, qstep: float):
 class Tracker:
     """Slots for the observers ``observers`` (object indices); row r belongs to observers[r]."""
 
-    def __init__(self, params: ServerParams, observers: np.ndarray, *, association: str = "global") -> None:
+    def __init__(self, params: ServerParams, observers: np.ndarray, *, association: str = "sequential") -> None:
         if association not in ASSOCIATIONS:
             raise ValueError(f"association must be one of {ASSOCIATIONS}, got {association!r}")
         self.params = params
@@ -111,13 +111,14 @@ class Tracker:
         if k == 0:
             return
         rows = self.rows(batch.observer_index)
-        if kernels.AVAILABLE and self.association == "global":
+        if kernels.AVAILABLE:
             slot = np.empty(s.kind.shape, dtype=np.int64)
             kernels.track_update(
                 rows, np.asarray(batch.observer_index, np.int64), s.kind, s.dist, s.dir, s.dist_chg, s.dir_chg,
                 s.ident, s.chg, s.body_dir, _team_shown(s), np.ascontiguousarray(self_pos), np.ascontiguousarray(self_vel),
                 np.asarray(face, np.float64), self.params.quantize_step, self._gate_speed, _TEAM, self.pos,
-                self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot)
+                self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot,
+                self.association == "sequential")
             self.last_assignment = (rows, slot, (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0))
             return
         vis = s.kind != 0
