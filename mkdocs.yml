@@ -1,0 +1,10 @@
+site_name: ss2d-vision
+theme:
+  name: material
+nav:
+  - Home: index.md
+  - Visual sensor: sensor.md
+  - Tracker: tracker.md
+  - Field and teams: field.md
+  - Environments: envs.md
+  - Benchmarks: benchmarks.md
