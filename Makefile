@@ -20,7 +20,8 @@ demo: install
 	$(BIN)/ss2d demo --cycles 1000 --out out/demo
 
 test: install
-	$(BIN)/python -m pytest -q tests
+	$(BIN)/ruff check .
+	$(BIN)/python -m pytest -q tests --doctest-modules ss2d_env estimators
 
 bench: install
 	$(BIN)/ss2d bench env --profile --json

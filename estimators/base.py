@@ -48,11 +48,14 @@ class WorldEstimate:
 class Estimator(Protocol):
     """Per-observer estimator: ``reset`` once per game, ``update`` every cycle, then ``predict``."""
 
-    def reset(self, *, params: Any, seed: int | None = None) -> None: ...
+    def reset(self, *, params: Any, seed: int | None = None) -> None:
+        """Forget the previous game; ``params`` are the ServerParams of the new one."""
 
-    def update(self, obs: Observation) -> None: ...
+    def update(self, obs: Observation) -> None:
+        """Take this cycle's observation (call once per cycle, with or without a see)."""
 
-    def predict(self) -> WorldEstimate: ...
+    def predict(self) -> WorldEstimate:
+        """Believed state of the 23 objects now."""
 
 
 REGISTRY: dict[str, str] = {

@@ -13,6 +13,7 @@ from ss2d_env.fidelity import read_records, score_records
 
 from .conftest import DATA, shared_file
 
+
 def _exact_checks(rep, *, full: bool = True):
     """Bit-exact truth: every object list and every token identical to the real server's."""
     ex = rep.as_dict()["truth_exact"]
@@ -63,7 +64,7 @@ def test_full_public_recordings(name):
     rep = score_records(read_records(shared_file("rcssserver", name)))
     _exact_checks(rep, full=True)
     _other_checks(rep)
-    n, got, exp = rep.band_players, rep.band_omitted, rep.band_expected
+    got, exp = rep.band_omitted, rep.band_expected
     assert abs(got - exp) < 4 * np.sqrt(exp)
 
 

@@ -1,0 +1,1 @@
+"""The simulation core: parameters, field, referee, sensor, tracker, teams (no gym imports)."""

@@ -42,7 +42,7 @@ class Commands:
 
 
 def _dir_rate(p: ServerParams, dir_deg: np.ndarray) -> np.ndarray:
-    """rcssserver's dash direction rate (back 0.7, side 0.4, forward 1)."""
+    """Rcssserver's dash direction rate (back 0.7, side 0.4, forward 1)."""
     back, side = 0.7, 0.4
     a = np.abs(dir_deg)
     return np.where(a > 90.0, back - (back - side) * (1.0 - (a - 90.0) / 90.0),

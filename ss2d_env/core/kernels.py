@@ -66,8 +66,10 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                  gauss_z, gauss_rates, use_gauss, u, qstep, max_len, vis_dist, ident_far, ident_too,
                  team_far, team_too, ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg,
                  ident, chg, body_dir, head_dir, team):
-    """The 23 movables seen by K observers; world ``pos[wi]`` (W, 23, 2) with wi = 0 if ``shared``
-    else k; fills the (K, 23) outputs."""
+    """See the 23 movables from K observers, filling the (K, 23) outputs.
+
+    The world is ``pos[wi]`` (W, 23, 2) with wi = 0 if ``shared`` else the observer's row.
+    """
     k_n = o_pos.shape[0]
     m_n = pos.shape[1]
     for k in range(k_n):

@@ -57,8 +57,11 @@ def _solve(flag_pos: np.ndarray, dist: np.ndarray, dir_deg: np.ndarray, face: fl
 
 
 def _best_pose(line_name: str, line_dir: float, n_lines: int, flag_pos, dist, dir_deg, qstep):
-    """Face from the first line; off the pitch (two lines) its normal may be flipped: the
-    candidate whose flag estimates agree best wins."""
+    """Face from the first line, position from the flags.
+
+    Off the pitch (two lines) the line's normal may be flipped: the candidate whose flag
+    estimates agree best wins.
+    """
     options = (False, True) if n_lines > 1 else (False,)
     best = None
     for flip in options:

@@ -13,11 +13,11 @@ import numpy as np
 from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
 from .fastmath import clip
 from .field import BALL, N_OBJECTS, Field
-from .params import ServerParams, coerce_config, register_config_type
 from .localization import localize_batch
+from .params import ServerParams, coerce_config, register_config_type
 from .referee import Referee
-from .sense_body import COMMAND_COUNTERS, sense_body
 from .see_message import SeeBatch, see_full
+from .sense_body import COMMAND_COUNTERS, sense_body
 from .sensor import advance_see_counter, deg2rad
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker

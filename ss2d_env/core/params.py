@@ -23,6 +23,17 @@ class ServerParams:
 
     Field names are rcssserver's. Construct with keywords, from a Mapping with
     :meth:`from_mapping`, or from a ``server.conf`` file with :meth:`from_server_conf`.
+
+    Example:
+        >>> p = ServerParams()
+        >>> p.ball_decay, p.quantize_step, p.game_cycles
+        (0.94, 0.1, 6000)
+        >>> ServerParams.from_mapping({"ball_decay": 0.9}).ball_decay
+        0.9
+        >>> ServerParams.from_mapping({"bal_decay": 0.9})
+        Traceback (most recent call last):
+        ...
+        ValueError: ServerParams: unknown config keys ['bal_decay']; known keys: [...]
     """
 
     # --- pitch (fixed in rcssserver, exposed for documentation) ---

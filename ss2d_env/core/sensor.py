@@ -122,6 +122,12 @@ def observed_distance(d, f, q):
 
     ``d``: distance to the object [m]; ``f``: distance from the focus point to the object [m]
     (``f = d`` with the default focus); ``q``: log-space step (0.1 movables, 0.01 landmarks).
+
+    Example (SENSOR_NOTES' worked example, flag ``f c t`` 18.4192 m away):
+        >>> float(quantize(observed_distance(18.4192, 18.4192, 0.01), 0.1))
+        18.400000000000002
+        >>> "%g" % quantize(observed_distance(8.7545, 8.7545, 0.1), 0.1)
+        '9'
     """
     d = np.asarray(d, dtype=np.float64)
     f = np.asarray(f, dtype=np.float64)

@@ -7,7 +7,8 @@ refreshed, capped at 1000 like librcsc). It does no extrapolation: that is the e
 
 Seen distances are un-quantised with librcsc's table rule (interval midpoint, half-width as
 error) and directions added to the observer's head direction. Players seen without a uniform
-number (and anonymous close ``(P)`` or team-less ``(p)``, any team) are associated to the nearest remembered slot of their
+number (and anonymous close ``(P)`` or team-less ``(p)``, any team) are associated to the
+nearest remembered slot of their
 team (any team for ``(P)``) within librcsc's ``checkTeamPlayer`` gate
 ``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` [m] (speed reach,
 2 m heard error, 1 m self error); with no slot in the gate, the stalest free slot is taken.
@@ -41,7 +42,7 @@ def _team_shown(s) -> np.ndarray:
 
 
 def unquantize_distance(seen, qstep: float):
-    """librcsc's table: (midpoint, half-width) [m] of true distances that print as ``seen``."""
+    """Librcsc's table: (midpoint, half-width) [m] of true distances that print as ``seen``."""
     seen = np.asarray(seen, dtype=np.float64)
     lo = np.exp((np.rint(np.log(np.maximum(seen - 0.05, 1e-10)) / qstep) - 0.5) * qstep)
     hi = np.exp((np.rint(np.log(seen + 0.049999) / qstep) + 0.49999) * qstep)
@@ -115,11 +116,13 @@ class Tracker:
             slot = np.empty(s.kind.shape, dtype=np.int64)
             kernels.track_update(
                 rows, np.asarray(batch.observer_index, np.int64), s.kind, s.dist, s.dir, s.dist_chg, s.dir_chg,
-                s.ident, s.chg, s.body_dir, _team_shown(s), np.ascontiguousarray(self_pos), np.ascontiguousarray(self_vel),
+                s.ident, s.chg, s.body_dir, _team_shown(s), np.ascontiguousarray(self_pos),
+                np.ascontiguousarray(self_vel),
                 np.asarray(face, np.float64), self.params.quantize_step, self._gate_speed, _TEAM, self.pos,
                 self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot,
                 self.association == "sequential")
-            self.last_assignment = (rows, slot, (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0))
+            anon = (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0)
+            self.last_assignment = (rows, slot, anon)
             return
         vis = s.kind != 0
         avg, err = unquantize_distance(np.where(vis, s.dist, 1.0), self.params.quantize_step)
@@ -210,13 +213,12 @@ class Tracker:
             self._fallback(left, full_base, taken, pc, slot)
 
     def _associate_sequential(self, rows, anon, close, gx, gy, taken, slot) -> None:
-        """librcsc's order: sightings in message order, each to its nearest free slot in the gate."""
+        """Librcsc's order: sightings in message order, each to its nearest free slot in the gate."""
         pc, gate = self._gates(rows)
         spos = self.pos[rows]
         dist = np.hypot(spos[:, None, :, 0] - gx[:, :, None], spos[:, None, :, 1] - gy[:, :, None])
         base = anon[:, :, None] & np.where(close[:, :, None], _PLAYER_SLOTS[None, None, :], _TEAM_OK[None])
         in_gate = base & (dist <= gate[:, None, :])
-        pending = np.zeros_like(anon)
         for j in np.nonzero(anon.any(axis=0))[0]:
             r = np.nonzero(anon[:, j])[0]
             cost = np.where(in_gate[r, j] & ~taken[r], dist[r, j], np.inf)

@@ -79,7 +79,8 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
             if not isinstance(act, dict) or set(act) != {"view_width", "neck"}:
                 raise ValueError(f"{agent}: action must be a dict with keys 'view_width' and 'neck', got {act!r}")
             w = np.asarray(act["view_width"])
-            if w.shape not in ((), (1,)) or not np.issubdtype(w.dtype, np.integer) or not 0 <= int(w.reshape(-1)[0]) < 3:
+            bad_w = w.shape not in ((), (1,)) or not np.issubdtype(w.dtype, np.integer)
+            if bad_w or not 0 <= int(w.reshape(-1)[0]) < 3:
                 raise ValueError(f"{agent}: view_width must be an integer 0/1/2, got {act['view_width']!r}")
             n = np.asarray(act["neck"], dtype=np.float64).reshape(-1)
             if n.shape != (1,) or not np.isfinite(n[0]) or not -90.0 <= n[0] <= 90.0:

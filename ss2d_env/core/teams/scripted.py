@@ -248,8 +248,9 @@ class TeamPair:
         Width (``View_Tactical``-like): wide beyond ``view_wide_beyond`` from the ball, normal
         beyond ``view_narrow_within``, else narrow. HELIOS's own thresholds are 40/20 m, but with
         its other behaviours it ends at 29/43/28 % narrow/normal/wide (STATS.md); the style
-        defaults 15/30 m are calibrated to reproduce those shares on our games. Neck: after each see, swing to the other side of the body so that successive
-        cones tile the body's +-90 deg range (HELIOS scans with a median 58 deg neck move).
+        defaults 15/30 m are calibrated to reproduce those shares on our games. Neck: after each
+        see, swing to the other side of the body so that successive cones tile the body's
+        +-90 deg range (HELIOS scans with a median 58 deg neck move).
         """
         req = np.where(ball_dist > self.view_far, 2, np.where(ball_dist > self.view_near, 1, 0)).astype(np.int8)
         half = np.asarray((30.0, 60.0, 90.0))[width]
