@@ -135,3 +135,28 @@ def test_view_width_changes_see_rate():
         saw = [env.step(w)[4]["saw"] for _ in range(60)]
         rates.append(np.mean(saw[3:]))
     assert rates[0] == 1.0 and abs(rates[1] - 0.5) < 0.03 and abs(rates[2] - 1 / 3) < 0.03
+
+
+def test_focus_actions_change_the_sensor():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("SS2DVision-v0", config=SMALL, neck_bins=3, focus_bins=5)
+    assert env.action_space == gym.spaces.MultiDiscrete([3, 3, 5])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.array([0, 1, 4]))
+    m = env.unwrapped.match
+    assert m.focus_dist[9] == 40.0
+    with pytest.raises(ValueError, match="MultiDiscrete"):
+        env.step(np.array([0, 1, 5]))
+    penv = ss2d_env.parallel_env(match={"max_cycles": 40}, focus_bins=2)
+    parallel_api_test(penv, num_cycles=10)
+    penv.reset(seed=0)
+    act = {"view_width": 0, "neck": np.zeros(1, np.float32), "focus": np.array([20.0, 10.0], np.float32)}
+    penv.step({"left_3": act})
+    assert penv.match.focus_dist[3] == 20.0 and abs(np.rad2deg(penv.match.focus_dir[3]) - 10.0) < 1e-6
+    with pytest.raises(ValueError, match="focus"):
+        penv.step({"left_3": {**act, "focus": np.array([50.0, 0.0])}})

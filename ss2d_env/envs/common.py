@@ -63,6 +63,7 @@ class EnvConfig:
     match: MatchConfig = MatchConfig(max_cycles=3000)  # episode = one half by default
     agent: str = "left_9"  # the learner in SS2DVision-v0
     neck_bins: int = 0  # 0: the scripted neck; N >= 2: the agent picks one of N neck angles
+    focus_bins: int = 0  # 0: default focus; N >= 2: the agent picks one of N focus distances [0, 40] m
     ball_weight: float = 2.0  # reward weight of the ball
     near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
 
@@ -70,8 +71,10 @@ class EnvConfig:
         if isinstance(self.match, dict):
             object.__setattr__(self, "match", MatchConfig.coerce(self.match))
         agent_index(self.agent)
-        if not isinstance(self.neck_bins, int) or self.neck_bins == 1 or self.neck_bins < 0:
-            raise ValueError(f"EnvConfig.neck_bins must be 0 or an int >= 2, got {self.neck_bins!r}")
+        for name in ("neck_bins", "focus_bins"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v == 1 or v < 0:
+                raise ValueError(f"EnvConfig.{name} must be 0 or an int >= 2, got {v!r}")
         if not (self.ball_weight >= 0 and np.isfinite(self.ball_weight)):
             raise ValueError("EnvConfig.ball_weight must be a finite number >= 0")
         if not (self.near_ball_sigma > 0 and np.isfinite(self.near_ball_sigma)):
@@ -124,6 +127,11 @@ def weighted_error(match: Match, agent: int, believed: np.ndarray, cfg: EnvConfi
     w[0] = cfg.ball_weight
     w[agent] = 0.0
     return float((w * np.minimum(err, 150.0)).sum() / w.sum())
+
+
+def focus_targets(bins: int) -> np.ndarray:
+    """Focus distances [m] of the ``bins`` discrete focus actions (direction: the cone centre)."""
+    return np.linspace(0.0, 40.0, bins)
 
 
 def neck_targets(bins: int) -> np.ndarray:

@@ -21,8 +21,9 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
 
     Agents ``left_1..left_11, right_1..right_11``. Action per agent:
     ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with ``neck`` the wanted neck
-    angle [deg, relative to the body]. Observation and reward per agent as in
-    ``SS2DVision-v0`` (flat float32 Box; minus the weighted error of its beliefs).
+    angle [deg, relative to the body]; with ``focus_bins > 0`` also
+    ``focus=Box([0, -90], [40, 90])``: the v18 focus point (distance [m], direction [deg]).
+    Observation and reward per agent as in ``SS2DVision-v0`` (flat float32 Box; minus the weighted error of its beliefs).
     Episodes truncate after ``match.max_cycles`` cycles.
     """
 
@@ -51,9 +52,14 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
 
     @functools.cache
     def action_space(self, agent: str) -> spaces.Dict:
-        """View width and wanted neck angle [deg]."""
-        return spaces.Dict({"view_width": spaces.Discrete(3),
-                            "neck": spaces.Box(-90.0, 90.0, shape=(1,), dtype=np.float32)})
+        """View width, wanted neck angle [deg] and, with ``focus_bins``, the focus point."""
+        parts = {"view_width": spaces.Discrete(3),
+                 "neck": spaces.Box(-90.0, 90.0, shape=(1,), dtype=np.float32)}
+        if self.config.focus_bins:
+            # (distance [m], direction [deg] relative to the head; clamped to the cone)
+            parts["focus"] = spaces.Box(np.array([0.0, -90.0], np.float32), np.array([40.0, 90.0], np.float32),
+                                        dtype=np.float32)
+        return spaces.Dict(parts)
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         """New match; the same seed gives the same game and observations."""
@@ -74,10 +80,18 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
             raise ValueError(f"actions for unknown or finished agents: {sorted(unknown)}")
         view = np.full(23, -1)
         neck = np.full(23, np.nan)
+        focus = np.full((23, 2), np.nan)
+        keys = {"view_width", "neck"} | ({"focus"} if self.config.focus_bins else set())
         for agent, act in actions.items():
             i = self._index[agent]
-            if not isinstance(act, dict) or set(act) != {"view_width", "neck"}:
-                raise ValueError(f"{agent}: action must be a dict with keys 'view_width' and 'neck', got {act!r}")
+            if not isinstance(act, dict) or set(act) != keys:
+                raise ValueError(f"{agent}: action must be a dict with keys {sorted(keys)}, got {act!r}")
+            if "focus" in act:
+                fo = np.asarray(act["focus"], dtype=np.float64).reshape(-1)
+                if fo.shape != (2,) or not np.isfinite(fo).all() or not (0 <= fo[0] <= 40 and -90 <= fo[1] <= 90):
+                    raise ValueError(f"{agent}: focus must be (distance in [0, 40] m, direction in [-90, 90] deg), "
+                                     f"got {act['focus']!r}")
+                focus[i] = fo
             w = np.asarray(act["view_width"])
             bad_w = w.shape not in ((), (1,)) or not np.issubdtype(w.dtype, np.integer)
             if bad_w or not 0 <= int(w.reshape(-1)[0]) < 3:
@@ -87,14 +101,14 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
                 raise ValueError(f"{agent}: neck must be one finite angle in [-90, 90] deg, got {act['neck']!r}")
             view[i] = int(w.reshape(-1)[0])
             neck[i] = n[0] - np.rad2deg(self.match.field.neck[i])
-        return view, neck
+        return view, neck, (focus if self.config.focus_bins else None)
 
     def step(self, actions: dict):
         """One cycle for all agents; agents missing from ``actions`` keep the scripted look."""
         if self.match is None or not self.agents:
             raise RuntimeError("call reset() before step()")
-        view, neck = self._parse(actions)
-        self.match.step(view=view, neck=neck)
+        view, neck, focus = self._parse(actions)
+        self.match.step(view=view, neck=neck, focus=focus)
         obs, rew, term, trunc, info = {}, {}, {}, {}, {}
         done = self.match.done
         state = self.match.true_state()

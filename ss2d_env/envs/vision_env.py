@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..core.match import Match
-from .common import OBS_SIZE, EnvConfig, agent_index, neck_targets, obs_bounds, observe, weighted_error
+from .common import OBS_SIZE, EnvConfig, agent_index, focus_targets, neck_targets, obs_bounds, observe, weighted_error
 
 __all__ = ["SS2DVisionEnv"]
 
@@ -27,7 +27,9 @@ class SS2DVisionEnv(gym.Env):
     ## Action Space
     ``Discrete(3)``: 0 narrow (60 deg, a see every cycle), 1 normal (120 deg, every 2nd), 2 wide
     (180 deg, every 3rd). With ``neck_bins=N``: ``MultiDiscrete([3, N])``, the second entry
-    picks a neck angle in ``linspace(-90, 90, N)`` degrees relative to the body.
+    picks a neck angle in ``linspace(-90, 90, N)`` degrees relative to the body. With
+    ``focus_bins=F`` a further entry picks the v18 focus distance in ``linspace(0, 40, F)`` m
+    (towards the cone centre): ``MultiDiscrete([3, (N,) F])``.
 
     ## Observation Space
     ``Box(float32, (265,))``: a self block (x, y, vx, vy, body, neck, view one-hot, saw,
@@ -66,9 +68,11 @@ class SS2DVisionEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._agent = agent_index(self.config.agent)
-        if self.config.neck_bins:
-            self.action_space = spaces.MultiDiscrete([3, self.config.neck_bins])
-            self._necks = neck_targets(self.config.neck_bins)
+        self._nvec = [3] + [n for n in (self.config.neck_bins, self.config.focus_bins) if n]
+        self._necks = neck_targets(self.config.neck_bins) if self.config.neck_bins else None
+        self._focus = focus_targets(self.config.focus_bins) if self.config.focus_bins else None
+        if len(self._nvec) > 1:
+            self.action_space = spaces.MultiDiscrete(self._nvec)
         else:
             self.action_space = spaces.Discrete(3)
         lo, hi = obs_bounds()
@@ -83,22 +87,27 @@ class SS2DVisionEnv(gym.Env):
         self.match.reset(rng=self.np_random)
         return observe(self.match, self._agent), self._info()
 
-    def _action(self, action) -> tuple[int, float]:
-        if self.config.neck_bins:
-            a = np.asarray(action)
-            if a.shape != (2,) or not np.issubdtype(a.dtype, np.integer):
-                raise ValueError(f"action must be 2 integers [view_width, neck_bin], got {action!r}")
-            width, nb = int(a[0]), int(a[1])
-            if not (0 <= width < 3 and 0 <= nb < self.config.neck_bins):
-                raise ValueError(f"action {action!r} outside MultiDiscrete([3, {self.config.neck_bins}])")
-            return width, float(self._necks[nb])
+    def _action(self, action) -> tuple[int, float, float]:
+        """(view width, wanted neck angle [deg] or NaN, focus distance [m] or NaN); checked."""
         a = np.asarray(action)
-        if a.shape not in ((), (1,)) or not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"action must be one integer view width 0/1/2, got {action!r}")
-        width = int(a.reshape(-1)[0])
-        if not 0 <= width < 3:
-            raise ValueError(f"view width must be 0 (narrow), 1 (normal) or 2 (wide), got {width}")
-        return width, float("nan")
+        if not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"action must be integer(s), got {action!r}")
+        if len(self._nvec) == 1:
+            if a.shape not in ((), (1,)):
+                raise ValueError(f"action must be one integer view width 0/1/2, got {action!r}")
+            a = a.reshape(1)
+        elif a.shape != (len(self._nvec),):
+            raise ValueError(f"action must be {len(self._nvec)} integers for MultiDiscrete({self._nvec}), "
+                             f"got {action!r}")
+        if not (0 <= int(a[0]) < 3):
+            raise ValueError(f"view width must be 0 (narrow), 1 (normal) or 2 (wide), got {int(a[0])}")
+        for value, n in zip(a[1:], self._nvec[1:]):
+            if not 0 <= int(value) < n:
+                raise ValueError(f"action {action!r} outside MultiDiscrete({self._nvec})")
+        rest = list(a[1:])
+        neck = float(self._necks[int(rest.pop(0))]) if self._necks is not None else float("nan")
+        focus = float(self._focus[int(rest.pop(0))]) if self._focus is not None else float("nan")
+        return int(a[0]), neck, focus
 
     def step(self, action):
         """Apply the view (and neck) choice, play one cycle, return the Gymnasium 5-tuple."""
@@ -106,13 +115,17 @@ class SS2DVisionEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         if self.match.done:
             raise RuntimeError("episode is over; call reset()")
-        width, neck_target = self._action(action)
+        width, neck_target, focus_dist = self._action(action)
         view = np.full(23, -1)
         view[self._agent] = width
         neck = np.full(23, np.nan)
         if not np.isnan(neck_target):
             neck[self._agent] = neck_target - np.rad2deg(self.match.field.neck[self._agent])
-        self.match.step(view=view, neck=neck)
+        focus = None
+        if not np.isnan(focus_dist):
+            focus = np.full((23, 2), np.nan)
+            focus[self._agent] = (focus_dist, 0.0)
+        self.match.step(view=view, neck=neck, focus=focus)
         obs = observe(self.match, self._agent)
         believed = self.match.tracker.pos[self._agent - 1]
         err = weighted_error(self.match, self._agent, believed, self.config)
