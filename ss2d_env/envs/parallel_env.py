@@ -23,7 +23,8 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
     ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with ``neck`` the wanted neck
     angle [deg, relative to the body]; with ``focus_bins > 0`` also
     ``focus=Box([0, -90], [40, 90])``: the v18 focus point (distance [m], direction [deg]).
-    Observation and reward per agent as in ``SS2DVision-v0`` (flat float32 Box; minus the weighted error of its beliefs).
+    Observation and reward per agent as in ``SS2DVision-v0`` (flat float32 Box; minus the
+    weighted error of its beliefs).
     Episodes truncate after ``match.max_cycles`` cycles.
     """
 
