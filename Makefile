@@ -25,6 +25,7 @@ test: install
 
 bench: install
 	$(BIN)/ss2d bench env --profile --json
+	$(BIN)/python -m pytest -q benchmarks --benchmark-columns=mean,stddev,ops
 
 fidelity: install
 	$(BIN)/ss2d fidelity score ../shared/data/rcssserver/see_public.jsonl.gz
