@@ -16,6 +16,7 @@ import numpy as np
 import pymunk
 import pymunk.batch as pmb
 
+from . import kernels
 from .params import ServerParams
 
 __all__ = ["Field", "N_OBJECTS", "BALL"]
@@ -121,6 +122,9 @@ class Field:
         self.vel = v * self.decay[:, None]
 
     def _any_contact(self) -> bool:
+        if kernels.AVAILABLE:
+            self._overlap_any = np.zeros(N_OBJECTS, dtype=bool)
+            return bool(kernels.overlaps(self.pos, self._contact2, self._overlap_any))
         d = self.pos[:, None, :] - self.pos[None, :, :]
         dist2 = d[..., 0] ** 2 + d[..., 1] ** 2
         np.fill_diagonal(dist2, np.inf)
@@ -129,6 +133,8 @@ class Field:
         return bool(self._overlap.any())
 
     def _contact_bodies(self) -> np.ndarray:
+        if kernels.AVAILABLE:
+            return self._overlap_any
         return self._overlap.any(axis=1)
 
     def place(self, index: int, x: float, y: float, *, vel=(0.0, 0.0)) -> None:

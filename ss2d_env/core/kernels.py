@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "see_movables", "track_update"]
+__all__ = ["AVAILABLE", "see_movables", "track_update", "overlaps"]
 
 try:  # pragma: no cover - exercised by whichever path is installed
     if os.environ.get("SS2D_KERNELS", "").lower() == "numpy":
@@ -326,3 +326,21 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
             if bd == bd:
                 t_body[row, s] = bd * (_PI / 180.0) + face[k]
                 counts[3, row, s] = 0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def overlaps(pos, contact2, out):
+    """Mark objects overlapping any other (squared centre distance < ``contact2``); any found."""
+    n = pos.shape[0]
+    found = False
+    for i in range(n):
+        out[i] = False
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = pos[i, 0] - pos[j, 0]
+            dy = pos[i, 1] - pos[j, 1]
+            if dx * dx + dy * dy < contact2[i, j]:
+                out[i] = True
+                out[j] = True
+                found = True
+    return found

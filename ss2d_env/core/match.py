@@ -221,8 +221,9 @@ class Match:
             f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng))
         dash = kind == DASH
         if dash.any():
-            accel[dash] = dash_accel(p, f.body[dash], power[dash], direction[dash])
-            f.stamina[dash] = np.maximum(0.0, f.stamina[dash] - np.abs(power[dash]))
+            # computed for everyone, kept for the dashers: cheaper than indexing the subsets
+            accel = np.where(dash[:, None], dash_accel(p, f.body, power, direction), 0.0)
+            f.stamina = np.where(dash, np.maximum(0.0, f.stamina - np.abs(power)), f.stamina)
         f.stamina[1:] = np.minimum(p.stamina_max, f.stamina[1:] + p.stamina_inc_max)
         neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
         f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))

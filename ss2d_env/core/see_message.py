@@ -34,14 +34,25 @@ N_OBJECTS = 23  # ball, left_1..11, right_1..11
 
 @dataclass
 class SeeBatch:
-    """Sensor output for K observers: landmarks (K, 55), ball (K, 1), players (K, 22), lines."""
+    """Sensor output for K observers: landmarks (K, 55), movables (K, 23), lines (K, 4).
 
-    landmarks: Sightings
-    ball: Sightings
-    players: Sightings
+    ``ball`` (K, 1) and ``players`` (K, 22) are views of ``movables``.
+    """
+
+    landmarks: Sightings | None
+    movables: Sightings
     lines: LineSightings | None
     observer_index: np.ndarray  # (K,) 1..22 index into the 23-object order
-    movables: Sightings | None = None  # (K, 23): ball and players together (ball, players are views)
+
+    @property
+    def ball(self) -> Sightings:
+        """The ball column of ``movables`` (K, 1)."""
+        return _slice(self.movables, slice(0, 1))
+
+    @property
+    def players(self) -> Sightings:
+        """The 22 player columns of ``movables`` (K, 22), left_1..11 then right_1..11."""
+        return _slice(self.movables, slice(1, None))
 
 
 def see_full(
@@ -121,21 +132,37 @@ def see_full(
         )
         s_all.body_dir[:, 0] = np.nan
         s_all.head_dir[:, 0] = np.nan
-    s_ball = _slice(s_all, slice(0, 1))
-    s_play = _slice(s_all, slice(1, None))
     lines = see_lines(o_pos, o_body, o_neck, params) if with_landmarks else None
-    return SeeBatch(s_land, s_ball, s_play, lines, idx, s_all)
+    return SeeBatch(s_land, s_all, lines, idx)
 
 
 _CHG_FOLLOWS = np.r_[False, np.ones(N_OBJECTS - 1, dtype=bool)]
 
 
+def _per_params(fn):
+    """Cache ``fn(params)`` per ServerParams object (hashing a 70-field dataclass costs ~3 us)."""
+    cache: dict[int, tuple] = {}
+
+    def wrapper(p: ServerParams):
+        hit = cache.get(id(p))
+        if hit is None or hit[0] is not p:
+            hit = cache[id(p)] = (p, fn(p))
+            if len(cache) > 64:
+                cache.pop(next(iter(cache)))
+        return hit[1]
+
+    wrapper.__doc__ = fn.__doc__
+    return wrapper
+
+
+@_per_params
 def _max_lengths(p: ServerParams) -> np.ndarray:
     out = np.full(N_OBJECTS, p.player_max_observation_length)
     out[0] = p.ball_max_observation_length
     return out
 
 
+@_per_params
 def _team_lengths(p: ServerParams):
     far = np.full(N_OBJECTS, p.team_far_length)
     too = np.full(N_OBJECTS, p.team_too_far_length)
@@ -143,6 +170,7 @@ def _team_lengths(p: ServerParams):
     return far, too
 
 
+@_per_params
 def _ident_lengths(p: ServerParams):
     far = np.full(N_OBJECTS, p.unum_far_length)
     too = np.full(N_OBJECTS, p.unum_too_far_length)

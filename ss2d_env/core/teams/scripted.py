@@ -198,9 +198,11 @@ class TeamPair:
         dball = np.hypot(rel_ball[..., 0], rel_ball[..., 1])
         future = ball_pos + ball_vel * 3.0
         dfut = np.hypot(future[:, None, 0] - mates_pos[..., 0], future[:, None, 1] - mates_pos[..., 1])
-        rank = np.argsort(np.argsort(np.where(self._not_goalie, dfut, np.inf), axis=1), axis=1)
-        n_chase = np.where(ball_pos[:, 0] > self.press_from_x, self.n_chasers[:, 0], 1)[:, None]
-        chase = rank < n_chase
+        order = np.argsort(np.where(self._not_goalie, dfut, np.inf), axis=1)
+        n_chase = np.where(ball_pos[:, 0] > self.press_from_x, self.n_chasers[:, 0], 1)
+        chase = np.zeros((2, 11), dtype=bool)
+        chase[0, order[0, : n_chase[0]]] = True
+        chase[1, order[1, : n_chase[1]]] = True
         # the goalie comes out for balls in its own box
         box = (dball[:, 0] < 12.0) & (ball_pos[:, 0] < -36.0) & (np.abs(ball_pos[:, 1]) < 20.0)
         chase[box] = False
