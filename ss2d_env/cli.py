@@ -57,6 +57,17 @@ def _bench_env(args) -> int:
     return 0
 
 
+def _generate(args) -> int:
+    from .datagen import generate, parse_teams
+
+    res = generate(args.games, args.out, teams=parse_teams(args.teams), workers=args.workers, seed=args.seed,
+                   cycles=args.cycles, backend=args.backend, ray_address=args.ray_address)
+    print(f"{res['generated']} games written ({res['skipped_existing']} already there) to {args.out} "
+          f"in {res['wall_s']} s with {res['workers']} workers"
+          + (f": {res['games_per_minute']} games/minute" if res["games_per_minute"] else ""))
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -90,6 +101,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--profile", action="store_true", help="print where the time goes first")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
     p.set_defaults(func=_bench_env)
+
+    p = sub.add_parser("generate", help="record N games (episodes) for training and benchmarks")
+    p.add_argument("--games", type=int, required=True)
+    p.add_argument("--out", required=True, help="data folder (existing complete games are kept)")
+    p.add_argument("--teams", default="possession,pressing", help="left,right styles")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cycles", type=int, default=None, help="cycles per game (default 6000)")
+    p.add_argument("--backend", choices=("process", "ray"), default="process")
+    p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
+    p.set_defaults(func=_generate)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

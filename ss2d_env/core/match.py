@@ -22,7 +22,7 @@ from .sensor import advance_see_counter, deg2rad
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
 
-__all__ = ["MatchConfig", "Match", "object_names", "SENSOR_MODES"]
+__all__ = ["MatchConfig", "Match", "object_names", "SENSOR_MODES", "sense_and_track"]
 
 SENSOR_MODES = ("quantize", "gaussian")
 
@@ -79,6 +79,10 @@ class Match:
     def reset(self, seed: int | None = None, rng: np.random.Generator | None = None) -> None:
         """A fresh field (new pymunk space), kick-off positions, first senses at cycle 0."""
         self.rng = rng if rng is not None else np.random.default_rng(seed)
+        # the sensor draws (omissions, gaussian noise) from a stream of their own, seeded from the
+        # match stream: a recorded game's sightings can be replayed from its true states alone
+        self.sensor_seed = int(self.rng.integers(2**63))
+        self.sensor_rng = np.random.default_rng(self.sensor_seed)
         p = self.params
         self.field = Field(p)
         self.referee = Referee(p)
@@ -246,28 +250,15 @@ class Match:
     def _sense(self) -> None:
         """Counters, then a see for every observer whose counter reaches its period."""
         f = self.field
-        self.tracker.tick()
-        self.tracker.set_self(f.pos, f.vel, f.body)
         due = advance_see_counter(self.see_counter, self.view_width)
         due[BALL] = False
         self.saw = due
-        obs = np.nonzero(due)[0]
-        if len(obs) == 0:
-            self.last_see = None
-            return
-        batch = see_full(
-            self.params, self.rng, observer_index=obs, pos=f.pos, vel=f.vel, body=f.body, neck=f.neck,
-            view_width=self.view_width[obs], focus_dist=self.focus_dist[obs], focus_dir=self.focus_dir[obs],
-            gaussian=self.config.sensor_mode == "gaussian", with_landmarks=self.config.landmarks,
-        )
-        self.last_see = batch
-        self_pos, face = f.pos[obs], f.body[obs] + f.neck[obs]
-        if self.config.self_localization:
-            est, est_face, ok = localize_batch(batch)
-            self_pos = np.where(ok[:, None], est, self_pos)  # no line/flag in view: keep the last pose
-            face = np.where(ok, est_face, face)
-            self.self_estimate[obs[ok]] = est[ok]
-        self.tracker.update(batch, self_pos, f.vel[obs], face)
+        self.last_see, est, ok = sense_and_track(
+            self.params, self.sensor_rng, self.tracker, due, f.pos, f.vel, f.body, f.neck, self.view_width,
+            self.focus_dist, self.focus_dir, gaussian=self.config.sensor_mode == "gaussian",
+            landmarks=self.config.landmarks, self_localization=self.config.self_localization)
+        if ok is not None:
+            self.self_estimate[ok] = est[ok]
 
     # ------------------------------------------------------------------ views
     def sense_body(self, index: int) -> dict:
@@ -285,6 +276,36 @@ class Match:
         return {"cycle": self.cycle, "pos": f.pos.copy(), "vel": f.vel.copy(), "body": f.body.copy(),
                 "neck": f.neck.copy(), "view_width": self.view_width.copy(),
                 "play_mode": self.referee.play_mode, "score": tuple(self.referee.score)}
+
+
+def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, tracker: Tracker, due: np.ndarray,
+                    pos, vel, body, neck, view_width, focus_dist, focus_dir, *, gaussian: bool = False,
+                    landmarks: bool = False, self_localization: bool = False):
+    """One cycle of senses: counters tick, the ``due`` observers see, their trackers update.
+
+    Shared by :class:`Match` and the replay of recorded episodes (``ss2d_env.io.episodes``), so
+    that a replay with the same sensor stream reproduces the observations bit for bit.
+    Returns (SeeBatch or None, localised positions (23, 2) or None, localised mask or None).
+    """
+    tracker.tick()
+    tracker.set_self(pos, vel, body)
+    obs = np.nonzero(due)[0]
+    if len(obs) == 0:
+        return None, None, None
+    batch = see_full(params, sensor_rng, observer_index=obs, pos=pos, vel=vel, body=body, neck=neck,
+                     view_width=view_width[obs], focus_dist=focus_dist[obs], focus_dir=focus_dir[obs],
+                     gaussian=gaussian, with_landmarks=landmarks)
+    self_pos, face = pos[obs], body[obs] + neck[obs]
+    est_all = ok_all = None
+    if self_localization:
+        est, est_face, ok = localize_batch(batch)
+        self_pos = np.where(ok[:, None], est, self_pos)  # no line/flag in view: keep the true pose
+        face = np.where(ok, est_face, face)
+        est_all = np.full((N_OBJECTS, 2), np.nan)
+        ok_all = np.zeros(N_OBJECTS, dtype=bool)
+        est_all[obs], ok_all[obs] = est, ok
+    tracker.update(batch, self_pos, vel[obs], face)
+    return batch, est_all, ok_all
 
 
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in

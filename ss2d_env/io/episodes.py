@@ -1,0 +1,179 @@
+"""Data-set episodes: one recorded game per file, and the replay that rebuilds observations.
+
+An episode is ``game_NNNNN.npz`` (numpy, compressed) plus ``game_NNNNN.json`` (sidecar). The
+npz holds, for cycles 0..T, the true state of the 23 objects (ball, left_1..11, right_1..11;
+global frame, float64 so that the sensor can be replayed bit for bit): ``pos`` (T+1, 23, 2) [m],
+``vel`` [m/cycle], ``body``, ``neck`` (T+1, 23) [rad]; every player's ``view_width`` (0/1/2),
+``focus`` (distance [m], direction [rad]) and ``saw`` (a see that cycle); ``play_mode`` (index
+into ``PLAY_MODES``) and ``score``. What each player saw is rebuilt exactly by
+:func:`replay_observations`: the sidecar keeps the sensor's own random stream seed, and the
+sensor is a pure function of the state and that stream. The sidecar also holds the params,
+the teams, the seed, the game index and the package version; it is written last, so a game
+with a sidecar is complete.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.match import Match, MatchConfig, sense_and_track
+from ..core.params import ServerParams
+from ..core.referee import PLAY_MODES
+from ..core.tracker import Tracker
+from .atomic import atomic_write, atomic_write_text
+
+__all__ = ["Episode", "record_game", "write_episode", "read_episode", "replay_observations", "episode_paths",
+           "EPISODE_VERSION"]
+
+EPISODE_VERSION = 1
+_ARRAYS = {"pos": 3, "vel": 3, "body": 2, "neck": 2, "view_width": 2, "focus": 3, "saw": 2, "play_mode": 1,
+           "score": 2}
+
+
+@dataclass
+class Episode:
+    """A recorded game: arrays (see the module docstring) and the sidecar metadata."""
+
+    arrays: dict
+    meta: dict
+
+    @property
+    def cycles(self) -> int:
+        """Number of recorded cycles after the initial state (T)."""
+        return len(self.arrays["pos"]) - 1
+
+    @property
+    def params(self) -> ServerParams:
+        """The ServerParams the game was played with."""
+        return ServerParams.from_mapping(self.meta["params"])
+
+
+def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int = 0,
+                progress=None) -> Episode:
+    """Play one game and record it."""
+    match = Match(config, seed=seed)
+    t_total = match.end_cycle
+    shape = (t_total + 1, 23)
+    rec = {"pos": np.zeros(shape + (2,)), "vel": np.zeros(shape + (2,)), "body": np.zeros(shape),
+           "neck": np.zeros(shape), "view_width": np.zeros(shape, np.int8), "focus": np.zeros(shape + (2,)),
+           "saw": np.zeros(shape, bool), "play_mode": np.zeros(t_total + 1, np.int8),
+           "score": np.zeros((t_total + 1, 2), np.int16)}
+
+    def snap(t: int) -> None:
+        f = match.field
+        rec["pos"][t], rec["vel"][t], rec["body"][t], rec["neck"][t] = f.pos, f.vel, f.body, f.neck
+        rec["view_width"][t] = match.view_width
+        rec["focus"][t, :, 0], rec["focus"][t, :, 1] = match.focus_dist, match.focus_dir
+        rec["saw"][t] = match.saw
+        rec["play_mode"][t] = PLAY_MODES.index(match.referee.play_mode)
+        rec["score"][t] = match.referee.score
+
+    snap(0)
+    for t in range(1, t_total + 1):
+        match.step()
+        snap(t)
+        if progress is not None:
+            progress(1)
+    from .. import __version__
+
+    cfg = match.config
+    meta = {
+        "format": "ss2d-vision episode", "version": EPISODE_VERSION, "package_version": __version__,
+        "game_index": game_index, "seed": seed, "sensor_seed": match.sensor_seed, "cycles": t_total,
+        "teams": [cfg.left_team, cfg.right_team], "team_names": list(cfg.team_names),
+        "sensor_mode": cfg.sensor_mode, "landmarks": cfg.landmarks, "self_localization": cfg.self_localization,
+        "params": dataclasses.asdict(cfg.params),
+        "final_score": list(match.referee.score),
+    }
+    return Episode(rec, meta)
+
+
+def write_episode(path: str | os.PathLike[str], episode: Episode) -> None:
+    """Write ``path`` (.npz) and its sidecar (.json) atomically, the sidecar last."""
+    path = Path(path)
+
+    def write(fh):
+        np.savez_compressed(fh, **episode.arrays)
+
+    atomic_write(path, write)
+    atomic_write_text(path.with_suffix(".json"), json.dumps(episode.meta, indent=1))
+
+
+def read_episode(path: str | os.PathLike[str]) -> Episode:
+    """Read an episode; a missing sidecar, a corrupt or truncated file raises ``ValueError``."""
+    path = Path(path)
+    side = path.with_suffix(".json")
+    if not path.exists():
+        raise FileNotFoundError(f"episode not found: {path}")
+    if not side.exists():
+        raise ValueError(f"{path}: no sidecar {side.name} (an unfinished or foreign file)")
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{side}: corrupt sidecar ({exc.msg})") from None
+    if meta.get("format") != "ss2d-vision episode":
+        raise ValueError(f"{side}: not an ss2d-vision episode sidecar")
+    try:
+        with np.load(io.BytesIO(path.read_bytes()), allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise ValueError(f"{path}: corrupt or truncated episode ({exc})") from None
+    for name, ndim in _ARRAYS.items():
+        if name not in arrays:
+            raise ValueError(f"{path}: episode lacks the array {name!r}")
+        if arrays[name].ndim != ndim or len(arrays[name]) != meta["cycles"] + 1:
+            raise ValueError(f"{path}: array {name!r} has shape {arrays[name].shape}, expected "
+                             f"{ndim} dims and {meta['cycles'] + 1} cycles")
+    return Episode(arrays, meta)
+
+
+def episode_paths(folder: str | os.PathLike[str]) -> list[Path]:
+    """The complete episodes (npz with a sidecar) of a folder, sorted by name."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"data folder not found: {folder}")
+    return sorted(p for p in folder.glob("game_*.npz") if p.with_suffix(".json").exists())
+
+
+def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> dict:
+    """Rebuild the tracker slots of ``observers`` (object indices 1..22) for every cycle.
+
+    Returns arrays over cycles 0..T: ``pos`` (T+1, K, 23, 2), ``vel``, ``body`` (T+1, K, 23),
+    ``counts`` (T+1, 4, K, 23) (pos/seen_pos/vel/body counts), ``seen``, ``ident`` (T+1, K, 23),
+    identical to what the live match's trackers held (all observers are replayed because they
+    share the sensor's random stream; only the requested rows are kept).
+    """
+    a, meta = episode.arrays, episode.meta
+    params = episode.params
+    observers = np.asarray(observers, dtype=np.int64)
+    if observers.ndim != 1 or len(observers) == 0 or observers.min() < 1 or observers.max() > 22:
+        raise ValueError(f"observers must be object indices 1..22, got {observers.tolist()}")
+    tracker = Tracker(params, np.arange(1, 23))
+    rng = np.random.default_rng(meta["sensor_seed"])
+    rows = observers - 1
+    n = len(a["pos"])
+    k = len(rows)
+    out = {"pos": np.zeros((n, k, 23, 2)), "vel": np.zeros((n, k, 23, 2)), "body": np.zeros((n, k, 23)),
+           "counts": np.zeros((n, 4, k, 23), np.int32), "seen": np.zeros((n, k, 23), bool),
+           "ident": np.zeros((n, k, 23), bool)}
+    gaussian = meta.get("sensor_mode") == "gaussian"
+    for t in range(n):
+        sense_and_track(params, rng, tracker, a["saw"][t], a["pos"][t], a["vel"][t], a["body"][t], a["neck"][t],
+                        a["view_width"][t].astype(np.int64), a["focus"][t, :, 0], a["focus"][t, :, 1],
+                        gaussian=gaussian, landmarks=bool(meta.get("landmarks", False)),
+                        self_localization=bool(meta.get("self_localization", False)))
+        out["pos"][t] = tracker.pos[rows]
+        out["vel"][t] = tracker.vel[rows]
+        out["body"][t] = tracker.body[rows]
+        out["counts"][t] = tracker.counts[:, rows]
+        out["seen"][t] = tracker.seen[rows]
+        out["ident"][t] = tracker.ident[rows]
+    return out
