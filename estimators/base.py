@@ -33,6 +33,29 @@ class Observation:
     body_count: np.ndarray
     seen: np.ndarray  # (23,) bool, seen in this cycle
     ident: np.ndarray  # (23,) bool, identity confirmed by the last sighting
+    saw: bool = False  # the observer received a see this cycle
+    view_width: int = 1  # 0 narrow, 1 normal, 2 wide (in force for that see)
+    face: float = 0.0  # observer head direction (body + neck) [rad], global
+    dist_error: np.ndarray | None = None  # (23,) half-width of the last distance interval [m]
+
+    @property
+    def self_pos(self) -> np.ndarray:
+        """The observer's own position (its slot) [m]."""
+        return self.pos[self.observer]
+
+    @classmethod
+    def from_arrays(cls, cycle: int, observer: int, pos, vel, body, counts, seen, ident, *, saw=False,
+                    view_width=1, face=0.0, dist_error=None) -> Observation:
+        """From tracker rows (``counts`` = (4, 23): pos, seen_pos, vel, body counts).
+
+        Never-seen slots (pos_count = 1000) get NaN positions and velocities.
+        """
+        known = counts[0] < 1000
+        pos = np.where(known[:, None], pos, np.nan)
+        vel = np.where((counts[2] < 1000)[:, None], vel, np.nan)
+        return cls(cycle, observer, pos, vel, np.asarray(body, float), counts[0].copy(), counts[2].copy(),
+                   counts[3].copy(), np.asarray(seen, bool), np.asarray(ident, bool), bool(saw), int(view_width),
+                   float(face), dist_error)
 
 
 @dataclass
@@ -60,6 +83,11 @@ class Estimator(Protocol):
 
 REGISTRY: dict[str, str] = {
     "last_seen": "estimators.last_seen:LastSeen",
+    "helios": "estimators.helios:Helios",
+    "kalman": "estimators.kalman:Kalman",
+    "dnn": "estimators.learned.dnn:DNNEstimator",
+    "lstm": "estimators.learned.lstm:LSTMEstimator",
+    "joint": "estimators.learned.joint:JointEstimator",
 }
 
 

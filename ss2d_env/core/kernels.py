@@ -175,7 +175,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
     """Fold one see of K observers into their tracker rows.
 
     ``sequential``: librcsc's order (message order, nearest free slot in the gate, else the
-    stalest); otherwise the 'global' nearest-pairs-first rounds.
+    first never-seen slot); otherwise the 'global' nearest-pairs-first rounds.
     """
     k_n, m_n = kind.shape
     gx = np.zeros((k_n, m_n))
@@ -229,7 +229,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                     ddx = t_pos[row, s, 0] - gx[k, j]
                     ddy = t_pos[row, s, 1] - gy[k, j]
                     dd = math.hypot(ddx, ddy)
-                    if dd <= gate:
+                    if dd <= gate and pc < 1000:
                         cost[p, s] = dd
         pending = np.ones(n_anon, dtype=np.bool_)
         if sequential:
@@ -240,11 +240,11 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                     c = cost[p, s]
                     if c < bc and not taken[k, s]:
                         bc, bs = c, s
-                if bs < 0:  # nothing in the gate: the stalest free slot it may take
-                    bpc = -1
+                if bs < 0:  # nothing remembered in the gate: the first never-seen slot it may take
                     for s in range(m_n):
-                        if base[p, s] and not taken[k, s] and counts[0, rows[k], s] > bpc:
-                            bs, bpc = s, counts[0, rows[k], s]
+                        if base[p, s] and not taken[k, s] and counts[0, rows[k], s] >= 1000:
+                            bs = s
+                            break
                 if bs >= 0:
                     slot_out[k, j] = bs
                     taken[k, bs] = True
@@ -290,15 +290,16 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                     n_win += 1
             if n_win == n_live:
                 break
-        for p in range(n_anon):  # no slot in the gate: the stalest free slot it may take
+        for p in range(n_anon):  # nothing remembered in the gate: the first never-seen slot it may take
             if not pending[p]:
                 continue
             k = pr[p]
             row = rows[k]
-            bs, bpc = -1, -1
+            bs = -1
             for s in range(m_n):
-                if base[p, s] and not taken[k, s] and counts[0, row, s] > bpc:
-                    bs, bpc = s, counts[0, row, s]
+                if base[p, s] and not taken[k, s] and counts[0, row, s] >= 1000:
+                    bs = s
+                    break
             if bs >= 0:
                 slot_out[k, pj[p]] = bs
                 taken[k, bs] = True

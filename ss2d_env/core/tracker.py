@@ -11,10 +11,12 @@ number (and anonymous close ``(P)`` or team-less ``(p)``, any team) are associat
 nearest remembered slot of their
 team (any team for ``(P)``) within librcsc's ``checkTeamPlayer`` gate
 ``player_speed_max * (1 + player_rand) * pos_count + 3 + 2 * dist_error`` [m] (speed reach,
-2 m heard error, 1 m self error); with no slot in the gate, the stalest free slot is taken.
+2 m heard error, 1 m self error); never-seen slots only take sightings that match no
+remembered player (librcsc keeps those as unknown players; a slot without a position is the
+closest we have), and a sighting that matches nothing and finds no such slot is dropped.
 The default ``association="sequential"`` assigns in message order as librcsc does;
-``"global"`` assigns nearest pairs first (order-free). Measured on simulated games: 65 % vs
-60-62 % of numberless sightings given their true identity (docs/tracker.md).
+``"global"`` assigns nearest pairs first (order-free). Measured on simulated games: 64-65 % vs
+66-67 % of numberless sightings given their true identity (docs/tracker.md).
 """
 
 from __future__ import annotations
@@ -185,7 +187,7 @@ class Tracker:
         spos = self.pos[rows[r]]  # (P, 23, 2)
         dist = np.hypot(spos[:, :, 0] - gx[r, j][:, None], spos[:, :, 1] - gy[r, j][:, None])
         base = np.where(close[r, j][:, None], _PLAYER_SLOTS[None, :], _TEAM_OK[j])
-        in_gate = base & (dist <= gate[r])
+        in_gate = base & (dist <= gate[r]) & (pc[r] < COUNT_MAX)
         pending = np.ones(len(r), dtype=bool)
         for _ in range(8):
             idx = np.nonzero(pending)[0]
@@ -218,7 +220,7 @@ class Tracker:
         spos = self.pos[rows]
         dist = np.hypot(spos[:, None, :, 0] - gx[:, :, None], spos[:, None, :, 1] - gy[:, :, None])
         base = anon[:, :, None] & np.where(close[:, :, None], _PLAYER_SLOTS[None, None, :], _TEAM_OK[None])
-        in_gate = base & (dist <= gate[:, None, :])
+        in_gate = base & (dist <= gate[:, None, :]) & (pc[:, None, :] < COUNT_MAX)
         for j in np.nonzero(anon.any(axis=0))[0]:
             r = np.nonzero(anon[:, j])[0]
             cost = np.where(in_gate[r, j] & ~taken[r], dist[r, j], np.inf)
@@ -233,11 +235,15 @@ class Tracker:
 
     @staticmethod
     def _fallback(pending, base, taken, pc, slot) -> None:
-        """No slot in the gate: the stalest free slot the sighting may take (rare)."""
+        """No remembered slot in the gate: a never-seen slot it may take, else none.
+
+        librcsc keeps such a sighting as an unknown player instead of forcing it onto a known
+        one; here it fills a slot that has no position yet, or is dropped.
+        """
         for a, b in zip(*np.nonzero(pending)):
-            free = base[a, b] & ~taken[a]
+            free = base[a, b] & ~taken[a] & (pc[a] >= COUNT_MAX)
             if free.any():
-                choice = int(np.argmax(np.where(free, pc[a], -1)))
+                choice = int(np.argmax(free))
                 slot[a, b] = choice
                 taken[a, choice] = True
 

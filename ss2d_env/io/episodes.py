@@ -147,7 +147,8 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
     """Rebuild the tracker slots of ``observers`` (object indices 1..22) for every cycle.
 
     Returns arrays over cycles 0..T: ``pos`` (T+1, K, 23, 2), ``vel``, ``body`` (T+1, K, 23),
-    ``counts`` (T+1, 4, K, 23) (pos/seen_pos/vel/body counts), ``seen``, ``ident`` (T+1, K, 23),
+    ``counts`` (T+1, 4, K, 23) (pos/seen_pos/vel/body counts), ``seen``, ``ident``, ``dist_error``
+    (T+1, K, 23),
     identical to what the live match's trackers held (all observers are replayed because they
     share the sensor's random stream; only the requested rows are kept).
     """
@@ -163,7 +164,7 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
     k = len(rows)
     out = {"pos": np.zeros((n, k, 23, 2)), "vel": np.zeros((n, k, 23, 2)), "body": np.zeros((n, k, 23)),
            "counts": np.zeros((n, 4, k, 23), np.int32), "seen": np.zeros((n, k, 23), bool),
-           "ident": np.zeros((n, k, 23), bool)}
+           "ident": np.zeros((n, k, 23), bool), "dist_error": np.zeros((n, k, 23))}
     gaussian = meta.get("sensor_mode") == "gaussian"
     for t in range(n):
         sense_and_track(params, rng, tracker, a["saw"][t], a["pos"][t], a["vel"][t], a["body"][t], a["neck"][t],
@@ -176,4 +177,5 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
         out["counts"][t] = tracker.counts[:, rows]
         out["seen"][t] = tracker.seen[rows]
         out["ident"][t] = tracker.ident[rows]
+        out["dist_error"][t] = tracker.dist_error[rows]
     return out
