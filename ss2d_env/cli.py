@@ -68,6 +68,36 @@ def _generate(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    from estimators.learned.models import PAPER_SIZES
+    from estimators.learned.train import TrainConfig, train
+
+    model = dict(PAPER_SIZES.get(args.estimator, {})) if args.paper_size else {}
+    if args.model_config:
+        model.update(json.loads(args.model_config))
+    observers = [int(o) for o in args.observers.split(",")] if args.observers else list(range(1, 23))
+    cfg = TrainConfig(estimator=args.estimator, data=args.data, out=args.out, epochs=args.epochs, batch=args.batch,
+                      lr=args.lr, patience=args.patience, seed=args.seed, max_games=args.max_games,
+                      threads=args.threads, observers=observers, model=model)
+    info = train(cfg)
+    print(f"saved {args.out}.safetensors (+ .json, .log.csv): best validation error "
+          f"{info['best_val_error_m']:.2f} m after {info['epochs_run']} epochs, "
+          f"{info['samples_per_s']:.0f} samples/s, {info['wall_s']:.0f} s")
+    return 0
+
+
+def _benchmark(args) -> int:
+    from .benchmark import format_summary, run_benchmark
+
+    observers = [int(o) for o in args.observers.split(",")] if args.observers else None
+    summary = run_benchmark(args.data, [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
+                            checkpoint_dir=args.checkpoint_dir, observers=observers, max_games=args.max_games,
+                            min_n=args.min_n)
+    print(format_summary(summary))
+    print(f"wrote {args.out}/summary.json, summary.md, errors_by_bucket.csv, heatmap_*.png, better_*.png")
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -112,6 +142,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("process", "ray"), default="process")
     p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
     p.set_defaults(func=_generate)
+
+    p = sub.add_parser("train", help="train a learned estimator (dnn, lstm, joint) on episodes")
+    p.add_argument("--estimator", required=True, choices=("dnn", "lstm", "joint"))
+    p.add_argument("--data", required=True, help="folder of episodes (ss2d generate)")
+    p.add_argument("--out", required=True, help="checkpoint path prefix (writes .safetensors, .json, .log.csv)")
+    p.add_argument("--epochs", type=int, default=8)
+    p.add_argument("--batch", type=int, default=256)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--patience", type=int, default=2)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-games", type=int, default=None)
+    p.add_argument("--threads", type=int, default=None, help="torch threads")
+    p.add_argument("--observers", default=None, help="object indices, e.g. 9,20 (default: all 22)")
+    p.add_argument("--paper-size", action="store_true", help="CYRUS 2023 layer sizes (GPU advised)")
+    p.add_argument("--model-config", default=None, help='JSON overrides, e.g. \'{"hidden": [128, 64]}\'')
+    p.set_defaults(func=_train)
+
+    p = sub.add_parser("benchmark", help="estimator errors by pos_count and distance, heatmaps, speed")
+    p.add_argument("--data", required=True, help="folder of held-out episodes")
+    p.add_argument("--estimators", default="last_seen,helios,kalman")
+    p.add_argument("--checkpoint-dir", default=None, help="folder with dnn/lstm/joint checkpoints")
+    p.add_argument("--out", required=True)
+    p.add_argument("--observers", default=None, help="object indices (default: 9, the paper's left_9)")
+    p.add_argument("--max-games", type=int, default=None)
+    p.add_argument("--min-n", type=int, default=30, help="rows a heatmap bin needs (else black)")
+    p.set_defaults(func=_benchmark)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

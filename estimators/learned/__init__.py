@@ -1,0 +1,1 @@
+"""Learned estimators (torch): CYRUS DNN and LSTM, and the joint set transformer."""

@@ -1,0 +1,66 @@
+"""Checkpoints: ``NAME.safetensors`` (weights) + ``NAME.json`` (model config, training info).
+
+Both are written atomically; loading checks both and names the problem (missing, corrupt or
+truncated file, a config that does not match the weights).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import torch
+
+from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
+
+from .models import ModelConfig, build_model
+
+__all__ = ["save_checkpoint", "load_checkpoint", "checkpoint_paths"]
+
+
+def checkpoint_paths(path: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """(weights, config) paths of a checkpoint given as ``NAME``, ``NAME.safetensors`` or ``NAME.json``."""
+    p = Path(path)
+    if p.suffix in (".safetensors", ".json"):
+        p = p.with_suffix("")
+    return p.with_suffix(".safetensors"), p.with_suffix(".json")
+
+
+def save_checkpoint(path, model: torch.nn.Module, cfg: ModelConfig, info: dict | None = None) -> Path:
+    """Write weights and config; return the weights path."""
+    from safetensors.torch import save
+
+    weights, config = checkpoint_paths(path)
+    state = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
+    atomic_write_bytes(weights, save(state))
+    atomic_write_text(config, json.dumps({"format": "ss2d-vision estimator", "model": cfg.to_dict(),
+                                          "info": info or {}}, indent=1))
+    return weights
+
+
+def load_checkpoint(path) -> tuple[torch.nn.Module, ModelConfig, dict]:
+    """Load (model in eval mode, config, info); clear errors for bad files."""
+    from safetensors import SafetensorError
+    from safetensors.torch import load
+
+    weights, config = checkpoint_paths(path)
+    for f in (weights, config):
+        if not f.exists():
+            raise FileNotFoundError(f"checkpoint file not found: {f}")
+    try:
+        meta = json.loads(config.read_text(encoding="utf-8"))
+        cfg = ModelConfig(**meta["model"])
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"{config}: corrupt checkpoint config ({exc})") from None
+    try:
+        state = load(weights.read_bytes())
+    except (SafetensorError, ValueError, OSError) as exc:
+        raise ValueError(f"{weights}: corrupt or truncated checkpoint ({exc})") from None
+    model = build_model(cfg)
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as exc:
+        raise ValueError(f"{weights}: weights do not match the config in {config.name} ({exc})") from None
+    model.eval()
+    return model, cfg, meta.get("info", {})

@@ -1,0 +1,115 @@
+"""Torch networks of the learned estimators (inputs/targets: :mod:`.features`).
+
+All three predict the 23 objects' positions in the observer's own frame, normalised by the half
+pitch, as a correction added to the last seen position (``residual``) or directly (the paper).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import torch
+from torch import nn
+
+from .features import N_FEATURES
+
+__all__ = ["ModelConfig", "DNN", "LSTMNet", "JointNet", "build_model", "PAPER_SIZES"]
+
+
+@dataclass
+class ModelConfig:
+    """Architecture of a learned estimator (saved beside its weights as JSON)."""
+
+    kind: str  # "dnn", "lstm" or "joint"
+    hidden: list = field(default_factory=lambda: [256, 128, 64])  # dnn: MLP widths
+    lstm_hidden: int = 128  # lstm: LSTM width
+    dense: int = 64  # lstm: Dense width after the LSTM
+    d_model: int = 64  # joint: token width
+    heads: int = 4  # joint
+    layers: int = 2  # joint
+    window: int = 5  # joint: cycles of history per token (CYRUS's LSTM window)
+    residual: bool = True  # predict a correction to the last seen position
+
+    def to_dict(self) -> dict:
+        """JSON-ready."""
+        return asdict(self)
+
+
+# the CYRUS 2023 sizes (DESIGN.md section 7): use as --config overrides for paper-size runs
+PAPER_SIZES = {
+    "dnn": {"hidden": [512, 256, 128, 64, 32], "residual": False},
+    "lstm": {"lstm_hidden": 512, "dense": 256, "residual": False},
+}
+
+
+def _base(x: torch.Tensor) -> torch.Tensor:
+    return x[..., 0:2]
+
+
+class DNN(nn.Module):
+    """MLP over the 23 x 8 inputs of one cycle -> 23 x 2 positions."""
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        dims = [23 * N_FEATURES, *cfg.hidden]
+        layers: list[nn.Module] = []
+        for a, b in zip(dims[:-1], dims[1:]):
+            layers += [nn.Linear(a, b), nn.ReLU()]
+        layers.append(nn.Linear(dims[-1], 23 * 2))
+        self.net = nn.Sequential(*layers)
+        self.residual = cfg.residual
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, 23, 8) -> (B, 23, 2)."""
+        out = self.net(x.flatten(-2)).view(*x.shape[:-2], 23, 2)
+        return out + _base(x) if self.residual else out
+
+
+class LSTMNet(nn.Module):
+    """LSTM over cycles (stateful: one step per cycle at run time) -> Dense -> 23 x 2."""
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.lstm = nn.LSTM(23 * N_FEATURES, cfg.lstm_hidden, batch_first=True)
+        self.head = nn.Sequential(nn.Linear(cfg.lstm_hidden, cfg.dense), nn.ReLU(), nn.Linear(cfg.dense, 46))
+        self.residual = cfg.residual
+
+    def forward(self, x: torch.Tensor, state=None):
+        """(B, T, 23, 8) -> ((B, T, 23, 2), state)."""
+        h, state = self.lstm(x.flatten(-2), state)
+        out = self.head(h).view(*x.shape[:-2], 23, 2)
+        return (out + _base(x) if self.residual else out), state
+
+
+class JointNet(nn.Module):
+    """A small set transformer over the 23 slots, each token = its last ``window`` cycles.
+
+    Attention lets an unseen player's estimate use the teammates', the ball's and the
+    formation's structure (the slot identity is a learned embedding).
+    """
+
+    def __init__(self, cfg: ModelConfig) -> None:
+        super().__init__()
+        self.window = cfg.window
+        self.inp = nn.Linear(cfg.window * N_FEATURES, cfg.d_model)
+        self.ident = nn.Parameter(torch.zeros(23, cfg.d_model))
+        layer = nn.TransformerEncoderLayer(cfg.d_model, cfg.heads, dim_feedforward=2 * cfg.d_model, dropout=0.0,
+                                           batch_first=True)
+        self.encoder = nn.TransformerEncoder(layer, cfg.layers, enable_nested_tensor=False)
+        self.out = nn.Linear(cfg.d_model, 2)
+        self.residual = cfg.residual
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, W, 23, 8), oldest cycle first -> (B, 23, 2)."""
+        tokens = x.permute(0, 2, 1, 3).flatten(-2)  # (B, 23, W*8), oldest first
+        h = self.encoder(self.inp(tokens) + self.ident)
+        out = self.out(h)
+        return out + _base(x[:, -1]) if self.residual else out
+
+
+def build_model(cfg: ModelConfig) -> nn.Module:
+    """The network of ``cfg.kind``."""
+    kinds = {"dnn": DNN, "lstm": LSTMNet, "joint": JointNet}
+    if cfg.kind not in kinds:
+        raise ValueError(f"unknown learned model {cfg.kind!r}; known: {sorted(kinds)}")
+    return kinds[cfg.kind](cfg)
