@@ -110,7 +110,7 @@ class Helios:
         de = obs.dist_error if obs.dist_error is not None else np.zeros(23)
         reach = np.where(ball, p.ball_speed_max * 0.3, p.player_speed_max)
         self.err = np.where(self.known, de + reach * np.minimum(obs.pos_count, 1000), np.inf)
-        self.err[(obs.pos_count >= _FORGET) | self.erased] = _BIG
+        self.err[((obs.pos_count >= _FORGET) | self.erased) & self.known] = _BIG
         self.err[me] = 0.0
 
     def predict(self) -> WorldEstimate:

@@ -2,8 +2,9 @@
 
 Everything is computed in the team's own frame (it attacks +x: the right team's world is
 mirrored, as Google Research Football rotates observations), vectorised over the 11 players.
-Two styles ship: ``possession`` (4-3-3, compact, pass-first) and ``pressing`` (4-4-2, two
-chasers, high line, dribble and shoot early). The view/neck behaviour scans like HELIOS:
+Three styles ship: ``possession`` (4-3-3, compact, pass-first), ``pressing`` (4-4-2, two
+chasers, high line, dribble and shoot early) and ``counter`` (5-3-2 deep block; the benchmark's
+opponent style unseen in training). The view/neck behaviour scans like HELIOS:
 width from the ball distance (``View_Tactical``) and a neck sweeping across the body's range.
 """
 
@@ -27,6 +28,11 @@ _F433 = np.array([
 _F442 = np.array([
     [-50.0, 0.0], [-30.0, -22.0], [-32.0, -8.0], [-32.0, 8.0], [-30.0, 22.0],
     [-16.0, -24.0], [-18.0, -8.0], [-18.0, 8.0], [-16.0, 24.0], [-3.0, -6.0], [-5.0, 6.0],
+])
+
+_F532 = np.array([
+    [-50.0, 0.0], [-34.0, -24.0], [-38.0, -10.0], [-39.0, 0.0], [-38.0, 10.0], [-34.0, 24.0],
+    [-24.0, -12.0], [-26.0, 0.0], [-24.0, 12.0], [-6.0, -8.0], [-6.0, 8.0],
 ])
 
 
@@ -54,6 +60,9 @@ STYLES = {
     "possession": TeamStyle("possession", tuple(map(tuple, _F433)), 0.6, 0.35, 1, 26.0, 1.2, 0.8),
     "pressing": TeamStyle("pressing", tuple(map(tuple, _F442)), 0.65, 0.45, 2, 28.0, 0.6, 1.1,
                           line_offset=6.0, walk_gain=16.0, press_from_x=0.0),
+    # a deep 5-3-2 block that breaks with long passes: the held-out opponent of the benchmark
+    "counter": TeamStyle("counter", tuple(map(tuple, _F532)), 0.45, 0.30, 1, 25.0, 0.9, 1.0,
+                         line_offset=-4.0, walk_gain=15.0),
 }
 
 
