@@ -1,4 +1,4 @@
-# ss2d-vision: `make demo` runs the main job, `make test` runs the test suite.
+# ss2d-vision: `make demo` runs the main job (generate games, train, benchmark), `make test` the tests.
 # Both create .venv and install the project first (CPU PyTorch from the local wheel cache).
 PY ?= python3
 VENV := .venv
@@ -17,7 +17,7 @@ $(BIN)/ss2d: pyproject.toml
 install: $(BIN)/ss2d
 
 demo: install
-	$(BIN)/ss2d demo --cycles 1000 --out out/demo
+	$(BIN)/ss2d pipeline --out out/pipeline
 
 test: install
 	$(BIN)/ruff check .

@@ -7,6 +7,8 @@ players can produce (``player_accel_max``, plus ``player_rand`` of the speed) an
 covariance of its quantisation: along the ray the distance interval's half-width (uniform:
 ``/sqrt(3)``), across it the direction's +-0.5 deg; a velocity from dist_chg/dir_chg is measured
 too. A sighting outside the 4-sigma gate re-initialises the track (a new identity guess or a kick).
+An unseen player's velocity fades by ``coast_decay`` (0.8) per cycle and is dropped after ``coast``
+(5) cycles (librcsc stops extrapolating there too): a free run rarely lasts.
 ``update(None)``-style missing data simply skips the correction (filterpy's convention).
 """
 
@@ -25,12 +27,14 @@ class Kalman:
     """23 independent 4-state filters, vectorised (fixed 1-D/2-D shapes, no column vectors)."""
 
     def __init__(self, player_accel_sigma: float = 0.35, ball_accel_sigma: float = 0.6,
-                 gate_sigma: float = 4.0) -> None:
+                 gate_sigma: float = 4.0, coast: int = 5, coast_decay: float = 0.8) -> None:
         if min(player_accel_sigma, ball_accel_sigma, gate_sigma) <= 0:
             raise ValueError("Kalman: sigmas must be > 0")
         self.player_accel_sigma = player_accel_sigma
         self.ball_accel_sigma = ball_accel_sigma
         self.gate_sigma = gate_sigma
+        self.coast = coast
+        self.coast_decay = coast_decay
         self.reset(params=ServerParams())
 
     def reset(self, *, params: ServerParams | None = None, seed: int | None = None) -> None:
@@ -39,6 +43,7 @@ class Kalman:
         self.x = np.zeros((23, 4))
         self.P = np.tile(np.diag([1e4, 1e4, 1.0, 1.0]), (23, 1, 1))
         self.known = np.zeros(23, bool)
+        self.unseen = np.zeros(23, int)
         decay = np.ones(23)
         decay[0] = self.p.ball_decay
         self.F = np.tile(np.eye(4), (23, 1, 1))
@@ -60,10 +65,19 @@ class Kalman:
 
     def update(self, obs: Observation) -> None:
         """Predict one cycle, then correct with this cycle's sightings."""
+        # like librcsc, a player unseen for more than ``coast`` cycles stops moving: constant
+        # velocity is a good model for a few cycles only (players stop, turn, change runs)
+        stale = self.unseen >= self.coast
+        stale[0] = False
+        self.x[stale, 2:] = 0.0
+        coasting = (self.unseen > 0) & ~stale
+        coasting[0] = False
+        self.x[coasting, 2:] *= self.coast_decay  # an unseen player's run fades
         self.x = np.einsum("nij,nj->ni", self.F, self.x)
         self.P = self.F @ self.P @ self.F.transpose(0, 2, 1) + self._process_noise()
         seen = obs.seen & ~np.isnan(obs.pos[:, 0])
         seen[obs.observer] = False
+        self.unseen = np.where(seen, 0, self.unseen + 1)
         if seen.any():
             self._correct(obs, seen)
         me = obs.observer

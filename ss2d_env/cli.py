@@ -98,6 +98,20 @@ def _benchmark(args) -> int:
     return 0
 
 
+def _pipeline(args) -> int:
+    from .benchmark import format_summary
+    from .pipeline import run_pipeline
+
+    res = run_pipeline(args.out, games=args.games, test_games=args.test_games, cycles=args.cycles,
+                       epochs=args.epochs, seed=args.seed, workers=args.workers)
+    s = res["held_out"]
+    print("\nHeld-out games, players seen by left_9, mean error [m]:")
+    print(format_summary(s).split("### players: mean error [m] by distance")[0])
+    print(f"timings: {res['timings']}")
+    print(f"wrote {args.out}/pipeline.md and {args.out}/benchmark_*/ (summary.json, heatmaps, pairwise maps)")
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -168,6 +182,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-games", type=int, default=None)
     p.add_argument("--min-n", type=int, default=30, help="rows a heatmap bin needs (else black)")
     p.set_defaults(func=_benchmark)
+
+    p = sub.add_parser("pipeline", help="the whole study on a small default: generate, train, benchmark")
+    p.add_argument("--out", default="out/pipeline")
+    p.add_argument("--games", type=int, default=8, help="training games")
+    p.add_argument("--test-games", type=int, default=2, help="held-out games and unseen-style games (each)")
+    p.add_argument("--cycles", type=int, default=3000)
+    p.add_argument("--epochs", type=int, default=6)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None)
+    p.set_defaults(func=_pipeline)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

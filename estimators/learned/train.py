@@ -51,6 +51,7 @@ class TrainConfig:
     max_games: int | None = None
     cache_mb: int = 2048
     threads: int | None = None
+    sample_every: int = 1  # dnn/joint: train on every n-th cycle (cheaper epochs; lstm uses all)
     model: dict = field(default_factory=dict)  # ModelConfig overrides (e.g. PAPER_SIZES)
 
     def __post_init__(self) -> None:
@@ -119,7 +120,8 @@ def _batches(kind, x, y, m, cfg: TrainConfig, mcfg: ModelConfig, rng, shuffle=Tr
     """Yield (input, target, mask) tensors of one game for the model kind."""
     t_n, k_n = x.shape[:2]
     if kind == "dnn":
-        xi, yi, mi = x.reshape(-1, 23, 8), y.reshape(-1, 23, 2), m.reshape(-1, 23)
+        step = cfg.sample_every if shuffle else 1
+        xi, yi, mi = (x[::step].reshape(-1, 23, 8), y[::step].reshape(-1, 23, 2), m[::step].reshape(-1, 23))
         idx = rng.permutation(len(xi)) if shuffle else np.arange(len(xi))
         for s in range(0, len(idx), cfg.batch):
             b = idx[s:s + cfg.batch]
@@ -137,7 +139,8 @@ def _batches(kind, x, y, m, cfg: TrainConfig, mcfg: ModelConfig, rng, shuffle=Tr
             yield torch.from_numpy(xb), torch.from_numpy(yb), torch.from_numpy(mb)
     else:
         w = mcfg.window
-        pairs = np.array([(t, k) for t in range(w - 1, t_n) for k in range(k_n)])
+        step = cfg.sample_every if shuffle else 1
+        pairs = np.array([(t, k) for t in range(w - 1, t_n, step) for k in range(k_n)])
         order = rng.permutation(len(pairs)) if shuffle else np.arange(len(pairs))
         for s in range(0, len(order), cfg.batch):
             pt = pairs[order[s:s + cfg.batch]]
