@@ -7,4 +7,5 @@ nav:
   - Tracker: tracker.md
   - Field and teams: field.md
   - Environments: envs.md
+  - Estimators and benchmark: estimators.md
   - Benchmarks: benchmarks.md

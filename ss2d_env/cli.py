@@ -78,7 +78,7 @@ def _train(args) -> int:
     observers = [int(o) for o in args.observers.split(",")] if args.observers else list(range(1, 23))
     cfg = TrainConfig(estimator=args.estimator, data=args.data, out=args.out, epochs=args.epochs, batch=args.batch,
                       lr=args.lr, patience=args.patience, seed=args.seed, max_games=args.max_games,
-                      threads=args.threads, observers=observers, model=model)
+                      threads=args.threads, observers=observers, model=model, device=args.device)
     info = train(cfg)
     print(f"saved {args.out}.safetensors (+ .json, .log.csv): best validation error "
           f"{info['best_val_error_m']:.2f} m after {info['epochs_run']} epochs, "
@@ -170,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=None, help="torch threads")
     p.add_argument("--observers", default=None, help="object indices, e.g. 9,20 (default: all 22)")
     p.add_argument("--paper-size", action="store_true", help="CYRUS 2023 layer sizes (GPU advised)")
+    p.add_argument("--device", default="cpu", help="torch device, e.g. cuda")
     p.add_argument("--model-config", default=None, help='JSON overrides, e.g. \'{"hidden": [128, 64]}\'')
     p.set_defaults(func=_train)
 

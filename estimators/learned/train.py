@@ -52,6 +52,7 @@ class TrainConfig:
     cache_mb: int = 2048
     threads: int | None = None
     sample_every: int = 1  # dnn/joint: train on every n-th cycle (cheaper epochs; lstm uses all)
+    device: str = "cpu"  # "cuda" for paper-size runs on a GPU; checkpoints are saved on the CPU
     model: dict = field(default_factory=dict)  # ModelConfig overrides (e.g. PAPER_SIZES)
 
     def __post_init__(self) -> None:
@@ -166,7 +167,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         paths = paths[: cfg.max_games]
     tr_paths, va_paths = split_games(paths, cfg.val_fraction, cfg.seed)
     mcfg = ModelConfig(kind=cfg.estimator, **cfg.model)
-    model = build_model(mcfg)
+    device = torch.device(cfg.device)
+    model = build_model(mcfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     games = _Games(tr_paths + va_paths, cfg.observers, cfg.cache_mb)
     out = Path(cfg.out)
@@ -184,6 +186,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         for gi in bar:
             x, y, m = games.get(tr_paths[gi])
             for xb, yb, mb in _batches(cfg.estimator, x, y, m, cfg, mcfg, rng):
+                xb, yb, mb = xb.to(device), yb.to(device), mb.to(device)
                 loss = _masked_loss(_forward(cfg.estimator, model, xb), yb, mb)
                 opt.zero_grad()
                 loss.backward()
@@ -208,6 +211,7 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
             if bad_epochs >= cfg.patience:
                 break
     model.load_state_dict(best_state)
+    model = model.cpu()
     info = {"train_config": asdict(cfg), "train_games": [p.name for p in tr_paths],
             "val_games": [p.name for p in va_paths], "best_val_loss": best,
             "best_val_error_m": min(r["val_error_m"] for r in log_rows), "epochs_run": len(log_rows),
@@ -228,10 +232,12 @@ def _validate(cfg, mcfg, model, games, va_paths) -> tuple[float, float]:
     model.eval()
     tot, n, err_sum, err_n = 0.0, 0, 0.0, 0.0
     rng = np.random.default_rng(0)
-    scale = torch.tensor(SCALE, dtype=torch.float32)
+    scale = torch.tensor(SCALE, dtype=torch.float32, device=next(model.parameters()).device)
     for p in va_paths:
         x, y, m = games.get(p)
         for xb, yb, mb in _batches(cfg.estimator, x, y, m, cfg, mcfg, rng, shuffle=False):
+            device = next(model.parameters()).device
+            xb, yb, mb = xb.to(device), yb.to(device), mb.to(device)
             pred = _forward(cfg.estimator, model, xb)
             tot += float(_masked_loss(pred, yb, mb)) * float(mb.sum())
             n += float(mb.sum())
