@@ -11,7 +11,7 @@ $(BIN)/ss2d: pyproject.toml
 	$(BIN)/pip install -q --upgrade pip
 	# torch first, pinned, so that no multi-GB CUDA build is pulled in by stable-baselines3
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e ".[dev,render,rl]"
+	$(BIN)/pip install -q -e ".[dev,render,rl,torch]"
 	touch $(BIN)/ss2d
 
 install: $(BIN)/ss2d

@@ -79,3 +79,14 @@ def test_generate_is_resumable_and_deterministic(tmp_path):
         assert all(np.array_equal(ea.arrays[k], eb.arrays[k]) for k in ea.arrays)
     assert (a / "game_00001.npz").read_bytes() == first
     assert not list(a.glob(".tmp-*"))
+
+
+def test_ray_backend_without_ray_is_a_clear_error(tmp_path):
+    import importlib.util
+
+    from ss2d_env.datagen import generate
+
+    if importlib.util.find_spec("ray") is not None:
+        pytest.skip("ray is installed: the error path does not apply")
+    with pytest.raises(ImportError, match="pip install"):
+        generate(1, tmp_path, cycles=10, backend="ray", progress=False)
