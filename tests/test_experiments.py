@@ -1,0 +1,26 @@
+"""Subprocess smoke run of every experiment script on a tiny budget."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+SCRIPTS = sorted(p for p in (ROOT / "experiments").glob("*.py") if not p.name.startswith("_"))
+TINY = {"cyrus_benchmark.py": ["--games", "3", "--test-games", "1", "--cycles", "150", "--epochs", "1"]}
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_experiment_runs(script, tmp_path):
+    assert script.name in TINY, f"give {script.name} a tiny configuration in TINY"
+    res = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), *TINY[script.name]],
+                         capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert list(tmp_path.glob("*/held_out/summary.json")) and list(tmp_path.glob("*/unseen_style/heatmap_all.png"))
+
+
+def test_there_are_experiments():
+    assert SCRIPTS
