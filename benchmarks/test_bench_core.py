@@ -6,6 +6,7 @@ Figures only; no thresholds (speed targets live in docs/benchmarks.md, not in as
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.core.params import ServerParams
@@ -18,22 +19,14 @@ def _world(seed=0):
             rng.uniform(-np.pi, np.pi, 23), rng.uniform(-1.5, 1.5, 23))
 
 
-def test_see_11_observers(benchmark):
+@pytest.mark.parametrize("landmarks", [False, True], ids=["movables", "with_landmarks"])
+def test_see_11_observers(benchmark, landmarks):
     pos, vel, body, neck = _world()
     obs = np.arange(1, 23, 2)
     rng = np.random.default_rng(0)
     p = ServerParams()
     benchmark(lambda: see_full(p, rng, observer_index=obs, pos=pos, vel=vel, body=body, neck=neck,
-                               view_width=np.ones(len(obs), int), with_landmarks=False))
-
-
-def test_see_with_landmarks(benchmark):
-    pos, vel, body, neck = _world()
-    obs = np.arange(1, 23, 2)
-    rng = np.random.default_rng(0)
-    p = ServerParams()
-    benchmark(lambda: see_full(p, rng, observer_index=obs, pos=pos, vel=vel, body=body, neck=neck,
-                               view_width=np.ones(len(obs), int), with_landmarks=True))
+                               view_width=np.ones(len(obs), int), with_landmarks=landmarks))
 
 
 def test_match_cycle(benchmark):
