@@ -1,7 +1,10 @@
 """CYRUS's LSTM, stateful: the (h, c) state is carried from cycle to cycle (one LSTM step each).
 
-Trained on consecutive chunks of cycles with the state carried through the chunk (see
-``estimators.learned.train``), so one step per cycle at run time is exactly what it learned.
+Trained on random 32-cycle chunks that start from a zero state (the first 4 cycles not scored);
+at run time the state is carried through the whole game, one LSTM step per cycle. Truncated
+back-propagation through whole games (state carried across chunks) was tried: with the same
+epochs it was worse on held-out games (2.6-3.9 m vs 1.9-3.0 m by pos_count), so the simpler
+chunked training stays.
 """
 
 from __future__ import annotations
