@@ -112,6 +112,33 @@ def _pipeline(args) -> int:
     return 0
 
 
+def _rcg_check_sensor(args) -> int:
+    from .rcg_replay import check_sensor
+
+    obs = [o.strip() for o in args.observers.split(",")] if args.observers else None
+    r = check_sensor(args.game_dir, obs, max_frames=args.max_frames)
+    if args.json:
+        print(json.dumps(r))
+        return 0
+    print(f"{r['messages']} see messages replayed: object lists {100 * r['object_lists']:.4f} %")
+    for cls in ("dist", "dir", "chg", "bodyhead"):
+        print(f"  {cls:9s} {100 * r[cls]:.4f} % of {r[cls + '_n']}")
+    for m in r["first_mismatches"][:10]:
+        print(f"  {m['observer']} frame {m['frame']} {m['what']}: recorded {m['recorded']} vs {m['predicted']}")
+    return 0
+
+
+def _rcg_write(args) -> int:
+    from .io.episodes import read_episode
+    from .io.rcg import episode_frames, write_rcg
+
+    ep = read_episode(args.episode)
+    n = write_rcg(args.out, episode_frames(ep), teams=tuple(ep.meta.get("team_names", ("TeamA", "TeamB"))),
+                  server_param=ep.meta.get("params"))
+    print(f"wrote {n} shows to {args.out} (ULG6, opens in soccerwindow2/rcssmonitor)")
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -193,6 +220,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None)
     p.set_defaults(func=_pipeline)
+
+    rcg = sub.add_parser("rcg", help="rcssserver game logs: sensor replay, export")
+    rsub = rcg.add_subparsers(dest="action", required=True)
+    p = rsub.add_parser("check-sensor", help="replay a real game's true states through the sensor, "
+                        "compare with the see messages its players received")
+    p.add_argument("game_dir", help="folder in the layout of shared/data/helios_games/game1")
+    p.add_argument("--observers", default=None, help="e.g. l_9,r_5 (default: every see_*.csv.gz)")
+    p.add_argument("--max-frames", type=int, default=None)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_rcg_check_sensor)
+    p = rsub.add_parser("write", help="save a recorded ss2d-vision game (episode) as a ULG6 .rcg")
+    p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")
+    p.add_argument("out", help="output .rcg")
+    p.set_defaults(func=_rcg_write)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

@@ -1,0 +1,132 @@
+"""Replay real games through the sensor: compare with what the real server sent the players.
+
+``check_sensor(GAME_DIR)`` reads the game log (``raw/game.rcg[.gz]``) and each
+``see_<side>_<unum>.csv.gz`` of a game folder in the layout of
+``../shared/data/helios_games/game1`` (FORMAT.md there), runs the project's sensor on every
+frame's logged true state with the observer's logged view width, neck and focus, and compares
+the ball and player sightings message by message: object kinds and teams in order, distance and
+direction tokens, and dist_chg/dir_chg/body/head where both carry them. The logged truth is
+rounded to 1e-4 m / 1e-3 deg, so a few tokens near rounding boundaries differ, as in the
+log-rounded probe frames (docs/sensor.md).
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+from collections import Counter, defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .core.params import ServerParams
+from .core.see_message import message_objects, see_full
+from .core.sensor import VIEW_WIDTHS, deg2rad
+from .io.rcg import PLAYER_FIELDS, read_rcg
+
+__all__ = ["check_sensor", "load_see_csv"]
+
+_F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
+_WIDTH = {60.0: 0, 120.0: 1, 180.0: 2}
+
+
+def load_see_csv(path) -> dict[int, list[dict]]:
+    """Rows of a see CSV grouped by frame (frames >= 0), in message order."""
+    out: dict[int, list[dict]] = defaultdict(list)
+    with io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            f = int(row["frame"])
+            if f >= 0:
+                out[f].append(row)
+    return out
+
+
+def _rcg_path(game_dir: Path) -> Path:
+    for name in ("raw/game.rcg.gz", "raw/game.rcg", "game.rcg.gz", "game.rcg"):
+        if (game_dir / name).exists():
+            return game_dir / name
+    raise FileNotFoundError(f"no game log (raw/game.rcg[.gz]) in {game_dir}")
+
+
+def _num(v: str):
+    return None if v == "" else float(v)
+
+
+def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0, max_frames: int | None = None) -> dict:
+    """Token match fractions of the project's sensor against the recorded see messages."""
+    game_dir = Path(game_dir)
+    header, frames = read_rcg(_rcg_path(game_dir))
+    teams = header.teams
+    frame_list = []
+    for fr in frames:
+        frame_list.append(fr)
+        if max_frames and len(frame_list) >= max_frames:
+            break
+    csvs = sorted(game_dir.glob("see_*_*.csv.gz"))
+    if observers:
+        csvs = [p for p in csvs if p.name[4:-7] in observers]
+    if not csvs:
+        raise FileNotFoundError(f"no see_<side>_<unum>.csv.gz files in {game_dir}")
+    params = ServerParams()
+    rng = np.random.default_rng(seed)
+    tally = Counter()
+    mismatches = []
+    for path in csvs:
+        side, unum = path.name[4:-7].split("_")
+        obs_index = int(unum) + (0 if side == "l" else 11)
+        rows_by_frame = load_see_csv(path)
+        sel = [f for f in sorted(rows_by_frame) if f < len(frame_list)]
+        for f in sel:
+            fr = frame_list[f]
+            pos = np.zeros((23, 2))
+            vel = np.zeros((23, 2))
+            body = np.zeros(23)
+            neck = np.zeros(23)
+            pos[0], vel[0] = fr.ball[:2], fr.ball[2:]
+            p = fr.players
+            pos[1:] = p[:, [_F["x"], _F["y"]]]
+            vel[1:] = p[:, [_F["vx"], _F["vy"]]]
+            body[1:] = deg2rad(p[:, _F["body"]])
+            neck[1:] = deg2rad(p[:, _F["neck"]])
+            me = obs_index - 1
+            width = _WIDTH.get(float(p[me, _F["view_width"]]), 1)
+            fd, fdir = p[me, _F["focus_dist"]], deg2rad(p[me, _F["focus_dir"]])
+            batch = see_full(params, rng, observer_index=np.array([obs_index]), pos=pos, vel=vel, body=body,
+                             neck=neck, view_width=np.array([width]), focus_dist=np.array([fd]),
+                             focus_dir=np.array([fdir]), with_landmarks=False)
+            pred = [o for o in message_objects(batch, 0, team_names=teams) if o["kind"] in (
+                "ball", "player", "close_ball", "close_player")]
+            rec = rows_by_frame[f]
+            tally["messages"] += 1
+            kinds_p = [(o["kind"], o.get("team")) for o in pred]
+            kinds_r = [({"ball": "ball", "player": "player", "ball_close": "close_ball",
+                         "player_close": "close_player"}[r["obj"]], r["team"] or None) for r in rec]
+            if len(kinds_p) != len(kinds_r) or any(a[0] != b[0] or (a[1] and b[1] and a[1] != b[1])
+                                                   for a, b in zip(kinds_p, kinds_r)):
+                if len(mismatches) < 20:
+                    mismatches.append({"observer": path.name[4:-7], "frame": f, "what": "object list",
+                                       "recorded": kinds_r, "predicted": kinds_p})
+                continue
+            tally["lists_ok"] += 1
+            for o, r in zip(pred, rec):
+                for key, col in (("dist", "dist"), ("dir", "dir"), ("dist_chg", "dist_chg"), ("dir_chg", "dir_chg"),
+                                 ("body_dir", "body_dir"), ("head_dir", "head_dir")):
+                    rv = _num(r[col])
+                    if key not in o or rv is None:
+                        continue
+                    cls = {"dist_chg": "chg", "dir_chg": "chg", "body_dir": "bodyhead", "head_dir": "bodyhead"}.get(
+                        key, key)
+                    tally[cls + "_n"] += 1
+                    if abs(float(o[key]) - rv) < 1e-6:
+                        tally[cls + "_ok"] += 1
+                    elif len(mismatches) < 20:
+                        mismatches.append({"observer": path.name[4:-7], "frame": f, "what": f"{o['kind']}.{key}",
+                                           "recorded": rv, "predicted": float(o[key])})
+    out = {"messages": tally["messages"], "object_lists": tally["lists_ok"] / max(tally["messages"], 1)}
+    for cls in ("dist", "dir", "chg", "bodyhead"):
+        out[cls] = tally[cls + "_ok"] / max(tally[cls + "_n"], 1)
+        out[cls + "_n"] = tally[cls + "_n"]
+    out["first_mismatches"] = mismatches
+    out["view_widths"] = VIEW_WIDTHS
+    return out

@@ -1,0 +1,104 @@
+"""rcssserver game logs: reading the real game, writing ours, round trip, sensor replay, bad files."""
+
+from __future__ import annotations
+
+import gzip
+import shutil
+
+import numpy as np
+import pytest
+
+from ss2d_env.core.match import MatchConfig
+from ss2d_env.io.episodes import record_game
+from ss2d_env.io.rcg import PLAYER_FIELDS, RcgError, episode_frames, read_rcg, write_rcg
+from ss2d_env.rcg_replay import check_sensor
+
+from .conftest import DATA, shared_file
+
+
+def test_read_real_game_slice():
+    header, frames = read_rcg(DATA / "game1_first200.rcg.gz")
+    frames = list(frames)
+    assert header.version == 6 and header.teams == ("HELIOS_L", "HELIOS_R")
+    assert header.server_param["ball_decay"] == 0.94 and len(header.player_types) == 18
+    assert len(frames) == 200 and frames[0].cycle == 1 and frames[0].play_mode == "kick_off_l"
+    p = frames[0].players
+    assert p.shape == (22, len(PLAYER_FIELDS)) and np.isfinite(p[:, :6]).all()
+    # ((l 1) 0 0x9 -49.0911 -0.0661 -0.0365 -0.0264 -54.193 -13 (v h 180) ...)
+    assert tuple(p[0, :6]) == (-49.0911, -0.0661, -0.0365, -0.0264, -54.193, -13.0)
+    assert p[0, PLAYER_FIELDS.index("view_width")] == 180 and p[0, PLAYER_FIELDS.index("state")] == 0x9
+
+
+def test_full_real_game_matches_truth_npz():
+    path = shared_file("helios_games", "game1", "raw", "game.rcg.gz")
+    truth = np.load(shared_file("helios_games", "game1", "truth.npz"), allow_pickle=True)
+    _, frames = read_rcg(path)
+    frames = list(frames)
+    assert len(frames) == len(truth["cycle"])
+    fields = list(truth["player_fields"])
+    players = np.array([f.players for f in frames])
+    for name in ("x", "y", "vx", "vy", "body", "neck", "view_width", "focus_dist", "focus_dir"):
+        np.testing.assert_array_equal(players[..., PLAYER_FIELDS.index(name)],
+                                      truth["players"][..., fields.index(name)])
+    np.testing.assert_array_equal(np.array([f.ball for f in frames]), truth["ball"])
+    assert [f.play_mode for f in frames] == list(truth["playmode"])
+    assert [f.stopped for f in frames] == list(truth["stopped"])
+
+
+def test_write_read_round_trip(tmp_path):
+    ep = record_game(MatchConfig(max_cycles=80), seed=3)
+    path = tmp_path / "match.rcg"
+    assert write_rcg(path, episode_frames(ep), teams=("A", "B"), server_param=ep.meta["params"]) == 80
+    header, frames = read_rcg(path)
+    frames = list(frames)
+    assert header.teams == ("A", "B") and len(frames) == 80
+    a = ep.arrays
+    pos = np.array([f.players[:, :2] for f in frames])
+    np.testing.assert_allclose(pos, a["pos"][1:, 1:], atol=5e-5)
+    np.testing.assert_allclose(np.array([f.ball[:2] for f in frames]), a["pos"][1:, 0], atol=5e-5)
+    widths = np.array([f.players[:, PLAYER_FIELDS.index("view_width")] for f in frames])
+    np.testing.assert_array_equal(widths, np.array([60.0, 120.0, 180.0])[a["view_width"][1:, 1:]])
+    body = np.deg2rad(np.array([f.players[:, 4] for f in frames]))
+    assert np.abs(np.angle(np.exp(1j * (body - a["body"][1:, 1:])))).max() < 1e-4
+
+
+def test_sensor_replay_of_the_real_game_slice(tmp_path):
+    (tmp_path / "raw").mkdir()
+    shutil.copy(DATA / "game1_first200.rcg.gz", tmp_path / "raw" / "game.rcg.gz")
+    shutil.copy(DATA / "game1_see_l_9_first200.csv.gz", tmp_path / "see_l_9.csv.gz")
+    r = check_sensor(tmp_path)
+    assert r["messages"] > 100 and r["object_lists"] == 1.0 and r["dist"] == 1.0
+    assert r["dir"] > 0.998 and r["chg"] > 0.995 and r["bodyhead"] > 0.995
+
+
+def test_sensor_replay_of_the_full_real_game():
+    r = check_sensor(shared_file("helios_games", "game1"))
+    assert r["messages"] > 20000
+    assert r["object_lists"] > 0.999 and r["dist"] > 0.9999
+    for cls in ("dir", "chg", "bodyhead"):
+        assert r[cls] > 0.999, cls
+
+
+def test_bad_logs(tmp_path):
+    empty = tmp_path / "empty.rcg"
+    empty.write_text("")
+    with pytest.raises(RcgError, match="empty"):
+        read_rcg(empty)
+    wrong = tmp_path / "wrong.rcg"
+    wrong.write_text("ULG3\n")
+    with pytest.raises(RcgError, match="ULG4/ULG5/ULG6"):
+        read_rcg(wrong)
+    lines = gzip.open(DATA / "game1_first200.rcg.gz", "rt").read().splitlines(keepends=True)
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("(show 5 "))
+    lines[k] = lines[k].replace("((b) ", "((b) x")  # a ball with a missing number
+    bad = tmp_path / "bad.rcg"
+    bad.write_text("".join(lines))
+    with pytest.raises(RcgError, match=f"line {k + 1}"):
+        list(read_rcg(bad)[1])
+    stats = {}
+    frames = list(read_rcg(bad, tolerant=True, stats=stats)[1])
+    assert stats["bad_lines"] == 1 and len(frames) == 199
+    trunc = tmp_path / "trunc.rcg.gz"
+    trunc.write_bytes((DATA / "game1_first200.rcg.gz").read_bytes()[:40000])
+    with pytest.raises(RcgError, match="corrupt or truncated"):
+        list(read_rcg(trunc)[1])
