@@ -128,6 +128,18 @@ def _rcg_check_sensor(args) -> int:
     return 0
 
 
+def _rcg_compare_beliefs(args) -> int:
+    from .beliefs import compare_beliefs
+    from .benchmark import format_summary
+
+    s = compare_beliefs(args.game_dir, [o.strip() for o in args.observers.split(",")],
+                        [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
+                        checkpoint_dir=args.checkpoint_dir)
+    print(format_summary(s))
+    print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
+    return 0
+
+
 def _rcg_write(args) -> int:
     from .io.episodes import read_episode
     from .io.rcg import episode_frames, write_rcg
@@ -230,6 +242,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-frames", type=int, default=None)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_rcg_check_sensor)
+    p = rsub.add_parser("compare-beliefs", help="estimators vs the real HELIOS world model on a real game")
+    p.add_argument("game_dir")
+    p.add_argument("--observers", default="l_9", help="e.g. l_9,r_9")
+    p.add_argument("--estimators", default="last_seen,helios,kalman")
+    p.add_argument("--checkpoint-dir", default=None)
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=_rcg_compare_beliefs)
     p = rsub.add_parser("write", help="save a recorded ss2d-vision game (episode) as a ULG6 .rcg")
     p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")
     p.add_argument("out", help="output .rcg")

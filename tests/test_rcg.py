@@ -102,3 +102,24 @@ def test_bad_logs(tmp_path):
     trunc.write_bytes((DATA / "game1_first200.rcg.gz").read_bytes()[:40000])
     with pytest.raises(RcgError, match="corrupt or truncated"):
         list(read_rcg(trunc)[1])
+
+
+def test_compare_beliefs_cli(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    game = tmp_path / "game"
+    (game / "raw").mkdir(parents=True)
+    shutil.copy(DATA / "game1_first200.rcg.gz", game / "raw" / "game.rcg.gz")
+    shutil.copy(DATA / "game1_see_l_9_first200.csv.gz", game / "see_l_9.csv.gz")
+    shutil.copy(DATA / "game1_belief_l_9_first200.csv.gz", game / "belief_l_9.csv.gz")
+    out = tmp_path / "out"
+    subprocess.run([sys.executable, "-m", "ss2d_env.cli", "rcg", "compare-beliefs", str(game), "--observers", "l_9",
+                    "--estimators", "last_seen,helios,kalman", "--out", str(out)], check=True, capture_output=True,
+                   timeout=300)
+    s = json.loads((out / "summary.json").read_text())
+    cell = s["players"]["pos_count"]["0"]
+    assert set(cell) == {"real_helios", "last_seen", "helios", "kalman"}
+    assert cell["real_helios"]["n"] == cell["helios"]["n"] > 100
+    assert 0.0 < cell["real_helios"]["mean"] < 5.0 and 0.0 < cell["helios"]["mean"] < 10.0

@@ -1,0 +1,189 @@
+"""Judge estimators against the real HELIOS (librcsc) world model on a real game.
+
+``compare_beliefs(GAME_DIR, observers, estimators)``: for each observer, the see messages it
+really received (``see_<side>_<unum>.csv.gz``) are fed, frame by frame, into our tracker (own pose
+from the logged truth) and the estimators; each estimator's error against the truth is scored on
+exactly the rows where the real agent held a belief about a known object (``belief_*.csv.gz``:
+the ball, teammates and opponents with a known number), next to the real belief's own error
+(``real_helios``), bucketed by the real belief's pos_count and the true distance. The real agents
+also heard teammates' say messages (their pos_count is 1 after a heard position): the real belief
+uses information the sensor alone does not give; both are reported as they are.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import io
+import json
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from estimators.base import Observation
+
+from .benchmark import DIST_BUCKETS, POS_BUCKETS, _make, bucket_table, format_summary
+from .core.params import ServerParams
+from .core.see_message import SeeBatch
+from .core.sensor import CLOSE, SEEN, Sightings
+from .core.tracker import Tracker
+from .io.atomic import atomic_write_text
+from .io.rcg import PLAYER_FIELDS, read_rcg
+from .rcg_replay import _rcg_path, load_see_csv
+
+__all__ = ["compare_beliefs", "sightings_from_rows"]
+
+_F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
+
+
+def _index(side: str, unum: int) -> int:
+    return unum + (0 if side == "l" else 11)
+
+
+def _f(v: str) -> float:
+    return np.nan if v == "" else float(v)
+
+
+def sightings_from_rows(rows: list[dict], observer: int) -> Sightings:
+    """One recorded see message (ball and player rows) as a (1, 23) Sightings for the tracker.
+
+    Numbered players go to their own column; numberless ones to a free column of their team,
+    anonymous ``(P)`` to any free player column (the tracker only reads the team from it).
+    """
+    shape = (1, 23)
+    s = Sightings(np.zeros(shape, np.int8), np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan),
+                  np.full(shape, np.nan), np.zeros(shape, bool), np.zeros(shape, bool), np.full(shape, np.nan),
+                  np.full(shape, np.nan), np.ones(shape, bool))
+    used = {observer}
+    pending = []
+    for r in rows:
+        obj = r["obj"]
+        if obj in ("ball", "ball_close"):
+            j = 0
+        elif int(r["target_unum"] or 0) > 0 and r["target_side"]:
+            j = _index(r["target_side"], int(r["target_unum"]))
+        else:
+            pending.append(r)
+            continue
+        used.add(j)
+        _fill(s, j, r)
+    for r in pending:
+        side = r["target_side"]
+        cols = range(1, 12) if side == "l" else range(12, 23) if side == "r" else range(1, 23)
+        free = [c for c in cols if c not in used]
+        if not free:
+            continue
+        j = free[0]
+        used.add(j)
+        _fill(s, j, r)
+        s.team[0, j] = bool(side)
+    return s
+
+
+def _fill(s: Sightings, j: int, r: dict) -> None:
+    close = r["obj"].endswith("_close")
+    s.kind[0, j] = CLOSE if close else SEEN
+    s.dist[0, j], s.dir[0, j] = float(r["dist"]), float(r["dir"])
+    ident = (j == 0 and not close) or int(r["target_unum"] or 0) > 0
+    s.ident[0, j] = ident and not close
+    if r["dist_chg"] != "":
+        s.chg[0, j] = True
+        s.dist_chg[0, j], s.dir_chg[0, j] = float(r["dist_chg"]), float(r["dir_chg"])
+    if r["body_dir"] != "":
+        s.body_dir[0, j], s.head_dir[0, j] = float(r["body_dir"]), float(r["head_dir"])
+
+
+def _beliefs(path) -> dict[int, list[tuple[int, float, float, int]]]:
+    """Frame -> [(object index, x, y, pos_count)] for the ball and numbered players."""
+    out: dict[int, list] = defaultdict(list)
+    with io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8") as fh:
+        for r in csv.DictReader(fh):
+            f = int(r["frame"])
+            if f < 0 or r["kind"] not in ("ball", "t", "o"):
+                continue
+            j = 0 if r["kind"] == "ball" else _index(r["target_side"], int(r["target_unum"]))
+            out[f].append((j, float(r["x"]), float(r["y"]), int(r["pos_count"])))
+    return out
+
+
+def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, *, checkpoint_dir=None,
+                    progress: bool = True) -> dict:
+    """Score estimators and the real belief on the real belief's rows; write summary.json etc."""
+    game_dir, out = Path(game_dir), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    _, frames = read_rcg(_rcg_path(game_dir))
+    frames = list(frames)
+    params = ServerParams()
+    cols = {n: [] for n in ("target", "pos_count", "distance")}
+    errors: dict[str, list] = {n: [] for n in ["real_helios", *estimators]}
+    seconds = dict.fromkeys(estimators, 0.0)
+    steps = 0
+    for name in observers:
+        side, unum = name.split("_")
+        me = _index(side, int(unum))
+        see_path, belief_path = game_dir / f"see_{name}.csv.gz", game_dir / f"belief_{name}.csv.gz"
+        for p in (see_path, belief_path):
+            if not p.exists():
+                raise FileNotFoundError(f"{p} not found (observers must have see_ and belief_ files)")
+        sees, beliefs = load_see_csv(see_path), _beliefs(belief_path)
+        tracker = Tracker(params, np.array([me]))
+        ests = {n: _make(n, checkpoint_dir) for n in estimators}
+        for e in ests.values():
+            e.reset(params=params)
+        for f, fr in enumerate(tqdm(frames, desc=f"observer {name}", unit="frame", disable=not progress)):
+            pos = np.zeros((23, 2))
+            vel = np.zeros((23, 2))
+            body = np.zeros(23)
+            pos[0], vel[0] = fr.ball[:2], fr.ball[2:]
+            pos[1:] = fr.players[:, [_F["x"], _F["y"]]]
+            vel[1:] = fr.players[:, [_F["vx"], _F["vy"]]]
+            body[1:] = np.deg2rad(fr.players[:, _F["body"]])
+            face = body[me] + np.deg2rad(fr.players[me - 1, _F["neck"]])
+            tracker.tick()
+            tracker.set_self(pos, vel, body)
+            saw = f in sees
+            if saw:
+                batch = SeeBatch(None, sightings_from_rows(sees[f], me), None, np.array([me]))
+                tracker.update(batch, pos[[me]], vel[[me]], np.array([face]))
+            width = {60.0: 0, 120.0: 1, 180.0: 2}.get(float(fr.players[me - 1, _F["view_width"]]), 1)
+            obs = Observation.from_arrays(f, me, tracker.pos[0], tracker.vel[0], tracker.body[0], tracker.counts[:, 0],
+                                          tracker.seen[0], tracker.ident[0], saw=saw, view_width=width, face=face,
+                                          dist_error=tracker.dist_error[0])
+            preds = {}
+            for n, e in ests.items():
+                t1 = time.perf_counter()
+                e.update(obs)
+                preds[n] = e.predict().pos
+                seconds[n] += time.perf_counter() - t1
+            steps += 1
+            rows = [b for b in beliefs.get(f, []) if b[0] != me]
+            if fr.play_mode != "play_on" or not rows:
+                continue
+            j = np.array([b[0] for b in rows])
+            real = np.array([[b[1], b[2]] for b in rows])
+            cols["target"].append(j)
+            cols["pos_count"].append(np.array([b[3] for b in rows]))
+            cols["distance"].append(np.hypot(*(pos[j] - pos[me]).T))
+            errors["real_helios"].append(np.hypot(*(real - pos[j]).T))
+            for n in estimators:
+                errors[n].append(np.hypot(*(preds[n][j] - pos[j]).T))
+    a = {k: np.concatenate(v) for k, v in cols.items()}
+    e = {k: np.concatenate(v) for k, v in errors.items()}
+
+    def part(sel):
+        errs = {n: v[sel] for n, v in e.items()}
+        return {"pos_count": bucket_table(a["pos_count"][sel], errs, POS_BUCKETS),
+                "distance": bucket_table(a["distance"][sel], errs, DIST_BUCKETS)}
+
+    summary = {"players": part(a["target"] > 0), "ball": part(a["target"] == 0),
+               "speed_ms": {"real_helios": 0.0, **{n: seconds[n] / max(steps, 1) * 1e3 for n in estimators}}}
+    summary["config"] = {"game_dir": str(game_dir), "observers": observers, "estimators": estimators,
+                         "checkpoint_dir": checkpoint_dir, "rows": int(len(a["target"])),
+                         "wall_s": round(time.perf_counter() - t0, 1)}
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    atomic_write_text(out / "summary.md", format_summary(summary))
+    return summary
