@@ -110,8 +110,12 @@ def _beliefs(path) -> dict[int, list[tuple[int, float, float, int]]]:
 
 
 def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, *, checkpoint_dir=None,
-                    progress: bool = True) -> dict:
-    """Score estimators and the real belief on the real belief's rows; write summary.json etc."""
+                    progress: bool = True, score_frames: tuple[int, int] | None = None) -> dict:
+    """Score estimators and the real belief on the real belief's rows; write summary.json etc.
+
+    ``score_frames`` = (first, stop): score only those frames (e.g. the second half, for models
+    trained on the first); the trackers and estimators still run from the first frame.
+    """
     game_dir, out = Path(game_dir), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -163,6 +167,8 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             rows = [b for b in beliefs.get(f, []) if b[0] != me]
             if fr.play_mode != "play_on" or not rows:
                 continue
+            if score_frames is not None and not score_frames[0] <= f < score_frames[1]:
+                continue
             j = np.array([b[0] for b in rows])
             real = np.array([[b[1], b[2]] for b in rows])
             cols["target"].append(j)
@@ -183,6 +189,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
                "speed_ms": {"real_helios": 0.0, **{n: seconds[n] / max(steps, 1) * 1e3 for n in estimators}}}
     summary["config"] = {"game_dir": str(game_dir), "observers": observers, "estimators": estimators,
                          "checkpoint_dir": checkpoint_dir, "rows": int(len(a["target"])),
+                         "score_frames": list(score_frames) if score_frames else None,
                          "wall_s": round(time.perf_counter() - t0, 1)}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     atomic_write_text(out / "summary.md", format_summary(summary))

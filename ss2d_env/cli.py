@@ -58,8 +58,14 @@ def _bench_env(args) -> int:
 
 
 def _generate(args) -> int:
-    from .datagen import generate, parse_teams
+    from .datagen import generate, generate_from_rcg, parse_teams
 
+    if args.from_rcg:
+        res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed)
+        print(f"{res['episodes']} episodes from {len(res['logs'])} game logs written to {args.out}")
+        return 0
+    if args.games is None:
+        raise ValueError("--games is required (or --from-rcg DIR)")
     res = generate(args.games, args.out, teams=parse_teams(args.teams), workers=args.workers, seed=args.seed,
                    cycles=args.cycles, backend=args.backend, ray_address=args.ray_address)
     print(f"{res['generated']} games written ({res['skipped_existing']} already there) to {args.out} "
@@ -132,9 +138,12 @@ def _rcg_compare_beliefs(args) -> int:
     from .beliefs import compare_beliefs
     from .benchmark import format_summary
 
+    frames = tuple(int(v) for v in args.score_frames.split(":")) if args.score_frames else None
+    if frames is not None and (len(frames) != 2 or frames[0] >= frames[1]):
+        raise ValueError(f"--score-frames must be FIRST:STOP, got {args.score_frames!r}")
     s = compare_beliefs(args.game_dir, [o.strip() for o in args.observers.split(",")],
                         [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
-                        checkpoint_dir=args.checkpoint_dir)
+                        checkpoint_dir=args.checkpoint_dir, score_frames=frames)
     print(format_summary(s))
     print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
     return 0
@@ -186,7 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_bench_env)
 
     p = sub.add_parser("generate", help="record N games (episodes) for training and benchmarks")
-    p.add_argument("--games", type=int, required=True)
+    p.add_argument("--games", type=int, default=None)
+    p.add_argument("--from-rcg", default=None, help="turn the real game logs below DIR into episodes instead")
+    p.add_argument("--halves", action="store_true", help="with --from-rcg: one episode per half")
+    p.add_argument("--parts", type=int, default=1, help="with --from-rcg: cut each (half) into N episodes")
     p.add_argument("--out", required=True, help="data folder (existing complete games are kept)")
     p.add_argument("--teams", default="possession,pressing", help="left,right styles")
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
@@ -248,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimators", default="last_seen,helios,kalman")
     p.add_argument("--checkpoint-dir", default=None)
     p.add_argument("--out", required=True)
+    p.add_argument("--score-frames", default=None, help="FIRST:STOP frames to score (e.g. the second half)")
     p.set_defaults(func=_rcg_compare_beliefs)
     p = rsub.add_parser("write", help="save a recorded ss2d-vision game (episode) as a ULG6 .rcg")
     p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")

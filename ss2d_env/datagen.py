@@ -22,7 +22,27 @@ from .core.teams.scripted import STYLES
 from .io.atomic import atomic_write_text
 from .io.episodes import record_game, write_episode
 
-__all__ = ["game_seed", "generate", "parse_teams"]
+__all__ = ["game_seed", "generate", "parse_teams", "generate_from_rcg"]
+
+
+def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed: int = 0) -> dict:
+    """Episodes from every ``*.rcg`` / ``*.rcg.gz`` below ``folder`` (real games); written atomically."""
+    from .io.rcg import rcg_episodes
+
+    folder, out = Path(folder), Path(out)
+    logs = sorted([*folder.rglob("*.rcg"), *folder.rglob("*.rcg.gz")])
+    if not logs:
+        raise FileNotFoundError(f"no .rcg or .rcg.gz files below {folder}")
+    out.mkdir(parents=True, exist_ok=True)
+    n = 0
+    for log in tqdm(logs, desc="rcg", unit="log"):
+        for ep in rcg_episodes(log, seed=seed + n, halves=halves, parts=parts):
+            ep.meta["game_index"] = n
+            write_episode(_game_path(out, n), ep)
+            n += 1
+    summary = {"logs": [str(p) for p in logs], "episodes": n, "halves": halves, "parts": parts}
+    atomic_write_text(out / "dataset.json", json.dumps(summary, indent=1))
+    return summary
 
 
 def game_seed(seed: int, index: int) -> int:

@@ -123,3 +123,17 @@ def test_compare_beliefs_cli(tmp_path):
     assert set(cell) == {"real_helios", "last_seen", "helios", "kalman"}
     assert cell["real_helios"]["n"] == cell["helios"]["n"] > 100
     assert 0.0 < cell["real_helios"]["mean"] < 5.0 and 0.0 < cell["helios"]["mean"] < 10.0
+
+
+def test_generate_from_rcg_and_replay(tmp_path):
+    from ss2d_env.datagen import generate_from_rcg
+    from ss2d_env.io.episodes import read_episode, replay_observations
+
+    (tmp_path / "logs").mkdir()
+    shutil.copy(DATA / "game1_first200.rcg.gz", tmp_path / "logs" / "g.rcg.gz")
+    res = generate_from_rcg(tmp_path / "logs", tmp_path / "eps", parts=2)
+    assert res["episodes"] == 2
+    ep = read_episode(tmp_path / "eps" / "game_00000.npz")
+    assert ep.cycles == 99 and ep.meta["team_names"] == ["HELIOS_L", "HELIOS_R"]
+    rep = replay_observations(ep, [9])
+    assert (rep["counts"][-1, 0, 0] < 1000).sum() > 10  # left_9 has seen most objects

@@ -17,7 +17,7 @@ __all__ = ["Referee", "PLAY_MODES"]
 PLAY_MODES = (
     "before_kick_off", "play_on", "kick_off_l", "kick_off_r", "kick_in_l", "kick_in_r",
     "corner_kick_l", "corner_kick_r", "goal_kick_l", "goal_kick_r", "free_kick_l", "free_kick_r",
-    "drop_ball", "time_over",
+    "drop_ball", "time_over", "other",  # other: a real log's mode we do not play (foul, offside, ...)
 )
 _RESTART_CLEAR = 9.15  # [m] opponents kept away at restarts
 _DROP_BALL_TIME = 100  # [cycles]

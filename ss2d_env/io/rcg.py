@@ -19,7 +19,8 @@ import numpy as np
 
 from .atomic import atomic_write
 
-__all__ = ["RcgFrame", "RcgHeader", "read_rcg", "write_rcg", "episode_frames", "RcgError", "PLAYER_FIELDS"]
+__all__ = ["RcgFrame", "RcgHeader", "read_rcg", "write_rcg", "episode_frames", "rcg_episodes", "RcgError",
+           "PLAYER_FIELDS"]
 
 PLAYER_FIELDS = ("x", "y", "vx", "vy", "body", "neck", "view_width", "view_high", "focus_dist", "focus_dir",
                  "stamina", "effort", "recovery", "capacity", "type", "state")
@@ -263,3 +264,65 @@ def episode_frames(episode) -> Iterator[RcgFrame]:
         players[[0, 11], 15] = 0x9  # unum 1 of each side is the goalie
         yield RcgFrame(t - 1, t, 0, PLAY_MODES[int(a["play_mode"][t])], tuple(int(s) for s in a["score"][t]),
                        np.r_[a["pos"][t, 0], a["vel"][t, 0]], players)
+
+
+def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
+    """Recorded games (``Episode``) from a real game log, for training and benchmarks.
+
+    The true states, view widths, necks and focus points are the log's; the see schedule is
+    rcssserver's counter model started at the first frame (the real phases are not in the log);
+    the sightings are then the project's sensor on those states (``replay_observations``).
+    ``halves`` splits the game at the second half's kick-off into two episodes; ``parts`` then
+    cuts each piece into that many time-contiguous episodes (e.g. a training and a validation
+    game from one half).
+    """
+    from ..core.params import ServerParams
+    from ..core.referee import PLAY_MODES
+    from ..core.sensor import advance_see_counter
+    from .episodes import EPISODE_VERSION, Episode
+
+    header, frames = read_rcg(path)
+    frames = list(frames)
+    if not frames:
+        raise RcgError(f"{path}: no shows")
+    cuts = [0, len(frames)]
+    if halves:
+        half = int(header.server_param.get("half_time", 300) * 10)
+        k = next((i for i, f in enumerate(frames) if f.cycle > half), len(frames))
+        cuts = [0, k, len(frames)]
+    if parts > 1:
+        cuts = sorted({int(round(a + (b - a) * i / parts)) for a, b in zip(cuts[:-1], cuts[1:])
+                       for i in range(parts + 1)})
+    width_of = {60.0: 0, 120.0: 1, 180.0: 2}
+    out = []
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        part = frames[a:b]
+        n = len(part)
+        arr = {"pos": np.zeros((n, 23, 2)), "vel": np.zeros((n, 23, 2)), "body": np.zeros((n, 23)),
+               "neck": np.zeros((n, 23)), "view_width": np.ones((n, 23), np.int8), "focus": np.zeros((n, 23, 2)),
+               "saw": np.zeros((n, 23), bool), "play_mode": np.zeros(n, np.int8), "score": np.zeros((n, 2), np.int16)}
+        counter = np.zeros(23, np.int64)
+        for t, fr in enumerate(part):
+            p = np.nan_to_num(fr.players)
+            arr["pos"][t, 0], arr["vel"][t, 0] = fr.ball[:2], fr.ball[2:]
+            arr["pos"][t, 1:], arr["vel"][t, 1:] = p[:, 0:2], p[:, 2:4]
+            arr["body"][t, 1:] = np.deg2rad(p[:, 4])
+            arr["neck"][t, 1:] = np.deg2rad(p[:, 5])
+            arr["view_width"][t, 1:] = [width_of.get(float(w), 1) for w in p[:, 6]]
+            arr["focus"][t, 1:, 0], arr["focus"][t, 1:, 1] = p[:, 8], np.deg2rad(p[:, 9])
+            due = advance_see_counter(counter, arr["view_width"][t].astype(np.int64))
+            due[0] = False
+            arr["saw"][t] = due
+            arr["play_mode"][t] = PLAY_MODES.index(fr.play_mode if fr.play_mode in PLAY_MODES else "other")
+            arr["score"][t] = fr.score
+        import dataclasses
+
+        from .. import __version__
+
+        meta = {"format": "ss2d-vision episode", "version": EPISODE_VERSION, "package_version": __version__,
+                "game_index": len(out), "seed": seed, "sensor_seed": seed + len(out), "cycles": n - 1,
+                "teams": ["rcg", "rcg"], "team_names": list(header.teams), "sensor_mode": "quantize",
+                "params": dataclasses.asdict(ServerParams()), "source": str(path), "frames": [a, b],
+                "final_score": list(part[-1].score)}
+        out.append(Episode(arr, meta))
+    return out
