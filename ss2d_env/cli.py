@@ -149,6 +149,35 @@ def _rcg_compare_beliefs(args) -> int:
     return 0
 
 
+def _rcg_replay(args) -> int:
+    import tempfile
+
+    from .benchmark import format_summary, run_benchmark
+    from .io.episodes import write_episode
+    from .io.rcg import rcg_episodes
+
+    observers = [_observer_index(o) for o in args.observers.split(",")]
+    with tempfile.TemporaryDirectory() as tmp:
+        for i, ep in enumerate(rcg_episodes(args.game)):
+            write_episode(f"{tmp}/game_{i:05d}.npz", ep)
+        summary = run_benchmark(tmp, [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
+                                checkpoint_dir=args.checkpoint_dir, observers=observers, min_n=args.min_n)
+    print(format_summary(summary))
+    print(f"wrote {args.out}/summary.json, heatmaps and pairwise maps")
+    return 0
+
+
+def _observer_index(name: str) -> int:
+    """``left_9`` / ``l_9`` / ``9`` -> object index (1..22)."""
+    name = name.strip()
+    if name.isdigit():
+        return int(name)
+    side, unum = name.split("_")
+    if side not in ("l", "r", "left", "right") or not 1 <= int(unum) <= 11:
+        raise ValueError(f"observer must look like l_9, right_5 or 9, got {name!r}")
+    return int(unum) + (0 if side in ("l", "left") else 11)
+
+
 def _rcg_write(args) -> int:
     from .io.episodes import read_episode
     from .io.rcg import episode_frames, write_rcg
@@ -262,6 +291,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.add_argument("--score-frames", default=None, help="FIRST:STOP frames to score (e.g. the second half)")
     p.set_defaults(func=_rcg_compare_beliefs)
+    p = rsub.add_parser("replay", help="a game log's true states through the sensor, tracker and estimators")
+    p.add_argument("game", help="GAME.rcg or .rcg.gz")
+    p.add_argument("--observers", default="l_9")
+    p.add_argument("--estimators", default="last_seen,helios,kalman")
+    p.add_argument("--checkpoint-dir", default=None)
+    p.add_argument("--out", required=True)
+    p.add_argument("--min-n", type=int, default=30)
+    p.set_defaults(func=_rcg_replay)
     p = rsub.add_parser("write", help="save a recorded ss2d-vision game (episode) as a ULG6 .rcg")
     p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")
     p.add_argument("out", help="output .rcg")

@@ -137,3 +137,22 @@ def test_generate_from_rcg_and_replay(tmp_path):
     assert ep.cycles == 99 and ep.meta["team_names"] == ["HELIOS_L", "HELIOS_R"]
     rep = replay_observations(ep, [9])
     assert (rep["counts"][-1, 0, 0] < 1000).sum() > 10  # left_9 has seen most objects
+
+
+def test_rcg_replay_cli_and_params(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    header, _ = read_rcg(DATA / "game1_first200.rcg.gz")
+    p = header.params()
+    assert p.ball_decay == 0.94 and p.half_time == 300 and p.unum_far_length == 20.0
+    out = tmp_path / "out"
+    subprocess.run([sys.executable, "-m", "ss2d_env.cli", "rcg", "replay", str(DATA / "game1_first200.rcg.gz"),
+                    "--observers", "l_9,r_9", "--out", str(out), "--min-n", "5"], check=True, capture_output=True,
+                   timeout=300)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["config"]["observers"] == [9, 20] and s["players"]["pos_count"]["0"]["helios"]["n"] > 100
+    bad = subprocess.run([sys.executable, "-m", "ss2d_env.cli", "rcg", "replay", str(DATA / "see_main_slice.jsonl.gz"),
+                          "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "ULG4/ULG5/ULG6" in bad.stderr

@@ -48,6 +48,18 @@ class RcgHeader:
     play_mode: str = "before_kick_off"  # the mode in force before the first show
     score: tuple = (0, 0)
 
+    def params(self):
+        """The logged server_param (and player type 0) values this project models, as ServerParams."""
+        from dataclasses import fields
+
+        from ..core.params import ServerParams
+
+        known = {f.name for f in fields(ServerParams)}
+        values = {**(self.player_types[0] if self.player_types else {}), **self.server_param}
+        kw = {k: v for k, v in values.items() if k in known and isinstance(v, float)}
+        ints = {f.name for f in fields(ServerParams) if f.type in ("int", int)}
+        return ServerParams(**{k: int(v) if k in ints else v for k, v in kw.items()})
+
 
 @dataclass
 class RcgFrame:
@@ -276,7 +288,6 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
     cuts each piece into that many time-contiguous episodes (e.g. a training and a validation
     game from one half).
     """
-    from ..core.params import ServerParams
     from ..core.referee import PLAY_MODES
     from ..core.sensor import advance_see_counter
     from .episodes import EPISODE_VERSION, Episode
@@ -322,7 +333,7 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
         meta = {"format": "ss2d-vision episode", "version": EPISODE_VERSION, "package_version": __version__,
                 "game_index": len(out), "seed": seed, "sensor_seed": seed + len(out), "cycles": n - 1,
                 "teams": ["rcg", "rcg"], "team_names": list(header.teams), "sensor_mode": "quantize",
-                "params": dataclasses.asdict(ServerParams()), "source": str(path), "frames": [a, b],
+                "params": dataclasses.asdict(header.params()), "source": str(path), "frames": [a, b],
                 "final_score": list(part[-1].score)}
         out.append(Episode(arr, meta))
     return out
