@@ -8,4 +8,5 @@ nav:
   - Field and teams: field.md
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
+  - Game logs (rcg) and real games: rcg.md
   - Benchmarks: benchmarks.md
