@@ -156,3 +156,17 @@ def test_rcg_replay_cli_and_params(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "ss2d_env.cli", "rcg", "replay", str(DATA / "see_main_slice.jsonl.gz"),
                           "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "ULG4/ULG5/ULG6" in bad.stderr
+
+
+def test_ulg5_style_lines_without_focus_point(tmp_path):
+    import re
+
+    lines = gzip.open(DATA / "game1_first200.rcg.gz", "rt").read().splitlines(keepends=True)
+    out = ["ULG5\n"] + [re.sub(r" \(fp [^()]*\)| \(c [^()]*\)| \(f [lr] \d+\)", "", ln) for ln in lines[1:60]]
+    path = tmp_path / "v5.rcg"
+    path.write_text("".join(out))
+    header, frames = read_rcg(path)
+    frames = list(frames)
+    assert header.version == 5 and len(frames) > 10
+    assert np.isfinite(frames[0].players[:, :6]).all()
+    assert (frames[0].players[:, PLAYER_FIELDS.index("focus_dist")] == 0).all()
