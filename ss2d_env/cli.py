@@ -189,6 +189,18 @@ def _rcg_write(args) -> int:
     return 0
 
 
+def _view_evaluate(args) -> int:
+    from .view_eval import evaluate_policies, format_table
+
+    names = [n.strip() for n in args.policy.split(",") if n.strip()]
+    s = evaluate_policies(names, episodes=args.episodes, seed=args.seed, cycles=args.cycles,
+                          agent=_observer_index(args.agent), estimator=args.estimator, out=args.out)
+    print(format_table(s))
+    if args.out:
+        print(f"wrote {args.out}/summary.json, summary.md, policies.png")
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -303,6 +315,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")
     p.add_argument("out", help="output .rcg")
     p.set_defaults(func=_rcg_write)
+
+    view = sub.add_parser("view", help="view policies (where and how wide to look)")
+    vsub = view.add_subparsers(dest="action", required=True)
+    p = vsub.add_parser("evaluate", help="estimation error and width use of view policies")
+    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios")
+    p.add_argument("--episodes", type=int, default=3)
+    p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
+    p.add_argument("--cycles", type=int, default=1000)
+    p.add_argument("--agent", default="left_9")
+    p.add_argument("--estimator", default="helios")
+    p.add_argument("--out", default=None)
+    p.set_defaults(func=_view_evaluate)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

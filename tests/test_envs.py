@@ -160,3 +160,15 @@ def test_focus_actions_change_the_sensor():
     assert penv.match.focus_dist[3] == 20.0 and abs(np.rad2deg(penv.match.focus_dir[3]) - 10.0) < 1e-6
     with pytest.raises(ValueError, match="focus"):
         penv.step({"left_3": {**act, "focus": np.array([50.0, 0.0])}})
+
+
+def test_reward_follows_the_chosen_estimator():
+    rewards = {}
+    for name in ("last_seen", "helios"):
+        env = gym.make("SS2DVision-v0", config=SMALL, estimator=name, disable_env_checker=True)
+        env.reset(seed=1)
+        rewards[name] = [env.step(1)[1] for _ in range(120)]
+    assert rewards["last_seen"] != rewards["helios"]
+    assert np.mean(rewards["helios"]) > np.mean(rewards["last_seen"])  # dead reckoning helps
+    with pytest.raises(ValueError, match="estimator"):
+        SS2DVisionEnv(SMALL, estimator="oracle")

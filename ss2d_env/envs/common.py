@@ -66,6 +66,7 @@ class EnvConfig:
     focus_bins: int = 0  # 0: default focus; N >= 2: the agent picks one of N focus distances [0, 40] m
     ball_weight: float = 2.0  # reward weight of the ball
     near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
+    estimator: str = "last_seen"  # whose error the reward measures (a registered estimator name)
 
     def __post_init__(self) -> None:
         if isinstance(self.match, dict):
@@ -79,6 +80,10 @@ class EnvConfig:
             raise ValueError("EnvConfig.ball_weight must be a finite number >= 0")
         if not (self.near_ball_sigma > 0 and np.isfinite(self.near_ball_sigma)):
             raise ValueError("EnvConfig.near_ball_sigma must be a finite number > 0")
+        from estimators.base import REGISTRY
+
+        if self.estimator not in REGISTRY or self.estimator in ("dnn", "lstm", "joint"):
+            raise ValueError(f"EnvConfig.estimator must be one of last_seen, helios, kalman, got {self.estimator!r}")
 
     @classmethod
     def coerce(cls, config=None, **overrides) -> EnvConfig:
@@ -127,6 +132,35 @@ def weighted_error(match: Match, agent: int, believed: np.ndarray, cfg: EnvConfi
     w[0] = cfg.ball_weight
     w[agent] = 0.0
     return float((w * np.minimum(err, 150.0)).sum() / w.sum())
+
+
+class BeliefReward:
+    """Per-agent estimator fed from the tracker every cycle; its estimate is what the reward scores."""
+
+    def __init__(self, name: str, agents: list[int]) -> None:
+        from estimators.base import make_estimator
+
+        self.agents = agents
+        self.est = {a: make_estimator(name) for a in agents}
+
+    def reset(self, match: Match) -> None:
+        """New episode."""
+        for e in self.est.values():
+            e.reset(params=match.params)
+
+    def believed(self, match: Match, agent: int) -> np.ndarray:
+        """Update the agent's estimator with this cycle's slots; its positions (23, 2) [m]."""
+        from estimators.base import Observation
+
+        tr, row = match.tracker, agent - 1
+        obs = Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
+                                      tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
+                                      view_width=int(match.view_width[agent]),
+                                      face=float(match.field.body[agent] + match.field.neck[agent]),
+                                      dist_error=tr.dist_error[row])
+        e = self.est[agent]
+        e.update(obs)
+        return e.predict().pos
 
 
 def focus_targets(bins: int) -> np.ndarray:

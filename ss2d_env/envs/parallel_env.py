@@ -11,7 +11,7 @@ from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 
 from ..core.match import Match
-from .common import OBS_SIZE, EnvConfig, agent_index, agent_names, obs_bounds, observe, weighted_error
+from .common import OBS_SIZE, BeliefReward, EnvConfig, agent_index, agent_names, obs_bounds, observe, weighted_error
 
 __all__ = ["SS2DVisionParallelEnv", "parallel_env"]
 
@@ -44,6 +44,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         self.match: Match | None = None
         self._renderer = None
         self._seed_rng = np.random.default_rng()
+        self._belief = BeliefReward(self.config.estimator, list(self._index.values()))
 
     @functools.cache
     def observation_space(self, agent: str) -> spaces.Box:
@@ -69,6 +70,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         rng = np.random.default_rng(self._seed_rng.integers(2**63))
         self.match = Match(self.config.match, seed=None)
         self.match.reset(rng=rng)
+        self._belief.reset(self.match)
         self.agents = list(self.possible_agents)
         obs = {a: observe(self.match, self._index[a]) for a in self.agents}
         return obs, {a: {} for a in self.agents}
@@ -116,7 +118,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         for a in self.agents:
             i = self._index[a]
             obs[a] = observe(self.match, i)
-            err = weighted_error(self.match, i, self.match.tracker.pos[i - 1], self.config)
+            err = weighted_error(self.match, i, self._belief.believed(self.match, i), self.config)
             rew[a] = -err
             term[a] = False
             trunc[a] = done

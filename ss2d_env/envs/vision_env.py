@@ -9,7 +9,17 @@ import numpy as np
 from gymnasium import spaces
 
 from ..core.match import Match
-from .common import OBS_SIZE, EnvConfig, agent_index, focus_targets, neck_targets, obs_bounds, observe, weighted_error
+from .common import (
+    OBS_SIZE,
+    BeliefReward,
+    EnvConfig,
+    agent_index,
+    focus_targets,
+    neck_targets,
+    obs_bounds,
+    observe,
+    weighted_error,
+)
 
 __all__ = ["SS2DVisionEnv"]
 
@@ -38,8 +48,9 @@ class SS2DVisionEnv(gym.Env):
     (metres, m/cycle, radians). See ``ss2d_env.envs.common``.
 
     ## Rewards
-    Minus the weighted mean error [m] of the agent's believed positions (last seen, the
-    tracker's) against the truth: ball weight 2, players ``exp(-d_ball^2 / (2 * 20^2))``.
+    Minus the weighted mean error [m] of the positions believed by the agent's estimator
+    (``estimator``, default ``last_seen``: the tracker's last sighting; ``helios``/``kalman``
+    possible) against the truth: ball weight 2, players ``exp(-d_ball^2 / (2 * 20^2))``.
     Narrow sees fresh but little; wide sees much but every third cycle only.
 
     ## Starting State
@@ -79,12 +90,14 @@ class SS2DVisionEnv(gym.Env):
         self.observation_space = spaces.Box(lo, hi, shape=(OBS_SIZE,), dtype=np.float32)
         self.match: Match | None = None
         self._renderer = None
+        self._belief = BeliefReward(self.config.estimator, [self._agent])
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start a new match (a fresh pymunk space) seeded from ``np_random``."""
         super().reset(seed=seed)
         self.match = Match(self.config.match, seed=None)
         self.match.reset(rng=self.np_random)
+        self._belief.reset(self.match)
         return observe(self.match, self._agent), self._info()
 
     def _action(self, action) -> tuple[int, float, float]:
@@ -127,7 +140,7 @@ class SS2DVisionEnv(gym.Env):
             focus[self._agent] = (focus_dist, 0.0)
         self.match.step(view=view, neck=neck, focus=focus)
         obs = observe(self.match, self._agent)
-        believed = self.match.tracker.pos[self._agent - 1]
+        believed = self._belief.believed(self.match, self._agent)
         err = weighted_error(self.match, self._agent, believed, self.config)
         truncated = self.match.done
         if self.render_mode == "human":

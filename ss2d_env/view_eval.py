@@ -1,0 +1,134 @@
+"""``ss2d view evaluate``: estimation error and view-width use of view policies.
+
+For every policy and every seeded episode, the agent (default left_9) looks with the policy
+while both scripted teams play; an estimator (default ``helios``) runs on the agent's tracker.
+Errors [m] are against the truth, over the objects the agent has seen at least once (its own slot
+excluded), every cycle. Goal difference is the agent's team's; the scripted teams decide from the
+true state, so looking cannot change it yet (belief-driven play is the next step).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from estimators.base import Observation, make_estimator
+
+from .benchmark import POS_BUCKETS
+from .core.match import Match, MatchConfig
+from .io.atomic import atomic_write, atomic_write_text
+from .policies import make_policy
+
+__all__ = ["evaluate_policies"]
+
+
+def _run(policy, estimator, seed: int, cycles: int, agent: int):
+    match = Match(MatchConfig(max_cycles=cycles), seed=seed)
+    policy.reset(seed)
+    estimator.reset(params=match.params)
+    errs, pcs, kinds, widths = [], [], [], np.zeros(3)
+    row = agent - 1
+    while not match.done:
+        width, neck = policy.act(match, agent)
+        view = np.full(23, -1)
+        view[agent] = width
+        neck_cmd = np.full(23, np.nan)
+        if not np.isnan(neck):
+            neck_cmd[agent] = neck - np.rad2deg(match.field.neck[agent])
+        match.step(view=view, neck=neck_cmd)
+        tr = match.tracker
+        obs = Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
+                                      tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
+                                      view_width=int(match.view_width[agent]),
+                                      face=float(match.field.body[agent] + match.field.neck[agent]),
+                                      dist_error=tr.dist_error[row])
+        estimator.update(obs)
+        pred = estimator.predict().pos
+        widths[int(match.view_width[agent])] += 1
+        sel = obs.pos_count < 1000
+        sel[agent] = False
+        j = np.nonzero(sel)[0]
+        errs.append(np.hypot(*(pred[j] - match.field.pos[j]).T))
+        pcs.append(obs.pos_count[j])
+        kinds.append(j)
+    side = 0 if agent <= 11 else 1
+    score = match.referee.score
+    return np.concatenate(errs), np.concatenate(pcs), np.concatenate(kinds), widths, score[side] - score[1 - side]
+
+
+def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, cycles: int = 1000,
+                      agent: int = 9, estimator: str = "helios", out: str | None = None, progress: bool = True) -> dict:
+    """Evaluate view policies; optionally write summary.json, summary.md and a plot into ``out``."""
+    if episodes < 1 or cycles < 1:
+        raise ValueError("episodes and cycles must be >= 1")
+    summary: dict = {}
+    by_pc: dict = {}
+    for name in policies:
+        pol = make_policy(name)
+        est = make_estimator(estimator)
+        all_e, all_pc, all_j, widths, gd = [], [], [], np.zeros(3), []
+        for ep in tqdm(range(episodes), desc=name, unit="episode", disable=not progress):
+            e, pc, j, w, g = _run(pol, est, seed + ep, cycles, agent)
+            all_e.append(e)
+            all_pc.append(pc)
+            all_j.append(j)
+            widths += w
+            gd.append(g)
+        e, pc, j = np.concatenate(all_e), np.concatenate(all_pc), np.concatenate(all_j)
+        summary[name] = {"mean_error": float(e.mean()), "ball_error": float(e[j == 0].mean()),
+                         "players_error": float(e[j > 0].mean()),
+                         "width_share": dict(zip(("narrow", "normal", "wide"), (widths / widths.sum()).tolist())),
+                         "goal_diff": float(np.mean(gd))}
+        by_pc[name] = {b: float(e[(pc >= lo) & (pc <= hi)].mean()) if ((pc >= lo) & (pc <= hi)).any() else None
+                       for b, lo, hi in POS_BUCKETS}
+    if out:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+        atomic_write_text(out / "by_pos_count.json", json.dumps(by_pc, indent=1))
+        atomic_write_text(out / "config.json", json.dumps({"policies": policies, "episodes": episodes, "seed": seed,
+                                                           "cycles": cycles, "agent": agent,
+                                                           "estimator": estimator}, indent=1))
+        atomic_write_text(out / "summary.md", format_table(summary))
+        _plot(summary, out / "policies.png")
+    return summary
+
+
+def format_table(summary: dict) -> str:
+    """Markdown table of the evaluation."""
+    lines = ["| policy | mean error [m] | ball | players | narrow | normal | wide | goal diff |",
+             "|---|---|---|---|---|---|---|---|"]
+    for n, s in summary.items():
+        w = s["width_share"]
+        lines.append(f"| {n} | {s['mean_error']:.2f} | {s['ball_error']:.2f} | {s['players_error']:.2f} | "
+                     f"{w['narrow']:.2f} | {w['normal']:.2f} | {w['wide']:.2f} | {s['goal_diff']:+.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def _plot(summary: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(summary)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    a1.bar(names, [summary[n]["players_error"] for n in names], color="#1b9e77", label="players")
+    a1.plot(names, [summary[n]["ball_error"] for n in names], "ko", label="ball")
+    a1.set_ylabel("mean error [m]")
+    a1.legend(fontsize=7)
+    bottom = np.zeros(len(names))
+    for k, c in zip(("narrow", "normal", "wide"), ("#66c2a5", "#fc8d62", "#8da0cb")):
+        v = np.array([summary[n]["width_share"][k] for n in names])
+        a2.bar(names, v, bottom=bottom, color=c, label=k)
+        bottom += v
+    a2.set_ylabel("share of cycles")
+    a2.legend(fontsize=7)
+    for ax in (a1, a2):
+        ax.tick_params(axis="x", labelrotation=30, labelsize=7)
+    fig.tight_layout()
+    atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
+    plt.close(fig)

@@ -1,0 +1,49 @@
+"""View policies: interface, HELIOS heuristic, ss2d view evaluate."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.policies import POLICIES, make_policy
+
+
+@pytest.mark.parametrize("name", sorted(POLICIES))
+def test_policy_interface(name):
+    m = Match(MatchConfig(max_cycles=60), seed=0)
+    pol = make_policy(name)
+    pol.reset(0)
+    widths = []
+    while not m.done:
+        w, neck = pol.act(m, 9)
+        assert w in (0, 1, 2) and (np.isnan(neck) or -90 <= neck <= 90)
+        view = np.full(23, -1)
+        view[9] = w
+        m.step(view=view)
+        widths.append(int(m.view_width[9]))
+    if name in ("narrow", "normal", "wide"):
+        assert set(widths) == {("narrow", "normal", "wide").index(name)}
+
+
+def test_unknown_policy():
+    with pytest.raises(ValueError, match="known"):
+        make_policy("learned_by_magic")
+
+
+def test_view_evaluate_cli(tmp_path):
+    out = tmp_path / "ve"
+    subprocess.run([sys.executable, "-m", "ss2d_env.cli", "view", "evaluate", "--policy", "narrow,wide,helios",
+                    "--episodes", "1", "--cycles", "150", "--out", str(out)], check=True, capture_output=True,
+                   timeout=300)
+    s = json.loads((out / "summary.json").read_text())
+    assert set(s) == {"narrow", "wide", "helios"}
+    for v in s.values():
+        assert set(v) == {"mean_error", "ball_error", "players_error", "width_share", "goal_diff"}
+        assert abs(sum(v["width_share"].values()) - 1.0) < 1e-9
+    assert s["narrow"]["width_share"]["narrow"] == 1.0 and s["wide"]["width_share"]["wide"] == 1.0
+    assert (out / "policies.png").stat().st_size > 1000
