@@ -141,7 +141,8 @@ class BeliefReward:
         from estimators.base import make_estimator
 
         self.agents = agents
-        self.est = {a: make_estimator(name) for a in agents}
+        self.fast_last_seen = name == "last_seen"
+        self.est = {} if self.fast_last_seen else {a: make_estimator(name) for a in agents}
 
     def reset(self, match: Match) -> None:
         """New episode."""
@@ -153,6 +154,8 @@ class BeliefReward:
         from estimators.base import Observation
 
         tr, row = match.tracker, agent - 1
+        if self.fast_last_seen:  # the same positions as estimators.last_seen, without the object churn
+            return np.where((tr.pos_count[row] < 1000)[:, None], tr.pos[row], 0.0)
         obs = Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
                                       tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
                                       view_width=int(match.view_width[agent]),
