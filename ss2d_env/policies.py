@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-__all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "make_policy", "POLICIES"]
+__all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "SB3Policy", "make_policy",
+           "POLICIES"]
 
 
 class ViewPolicy:
@@ -111,12 +112,50 @@ class HeliosView(ViewPolicy):
         return width, best_neck
 
 
+class SB3Policy(ViewPolicy):
+    """A trained stable-baselines3 policy (``.zip`` from experiments/train_view_ppo.py).
+
+    Its action space decides the meaning: Discrete(3) width, or MultiDiscrete([3, N]) width and
+    one of N neck angles in ``linspace(-90, 90, N)``.
+    """
+
+    def __init__(self, path: str) -> None:
+        from stable_baselines3 import PPO
+
+        from .envs.common import neck_targets
+
+        try:
+            self.model = PPO.load(path, device="cpu")
+        except (ValueError, OSError, KeyError) as exc:
+            raise ValueError(f"{path}: not a loadable stable-baselines3 PPO policy ({exc})") from None
+        self.name = str(path)
+        space = self.model.action_space
+        self.necks = neck_targets(int(space.nvec[1])) if hasattr(space, "nvec") and len(space.nvec) > 1 else None
+
+    def act(self, match, agent: int) -> tuple[int, float]:
+        """The policy's action on the agent's observation."""
+        from .envs.common import observe
+
+        action, _ = self.model.predict(observe(match, agent), deterministic=True)
+        a = np.atleast_1d(action)
+        return int(a[0]), float(self.necks[int(a[1])]) if self.necks is not None else math.nan
+
+
 POLICIES = {"narrow": lambda: FixedWidth(0), "normal": lambda: FixedWidth(1), "wide": lambda: FixedWidth(2),
             "round_robin": RoundRobin, "random": RandomView, "helios": HeliosView}
 
 
 def make_policy(name: str) -> ViewPolicy:
-    """A baseline policy by name (``learned`` comes with a trained policy, not yet shipped)."""
+    """A baseline by name, or a trained policy by the path of its ``.zip``.
+
+    (The name ``learned`` is reserved for a policy shipped with the package; none is shipped yet.)
+    """
+    if name.endswith(".zip"):
+        import os
+
+        if not os.path.exists(name):
+            raise FileNotFoundError(f"policy file not found: {name}")
+        return SB3Policy(name)
     if name not in POLICIES:
         raise ValueError(f"unknown view policy {name!r}; known: {sorted(POLICIES)}")
     return POLICIES[name]()

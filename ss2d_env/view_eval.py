@@ -78,8 +78,7 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
             widths += w
             gd.append(g)
         e, pc, j = np.concatenate(all_e), np.concatenate(all_pc), np.concatenate(all_j)
-        summary[name] = {"mean_error": float(e.mean()), "ball_error": float(e[j == 0].mean()),
-                         "players_error": float(e[j > 0].mean()),
+        summary[name] = {"mean_error": _mean(e), "ball_error": _mean(e[j == 0]), "players_error": _mean(e[j > 0]),
                          "width_share": dict(zip(("narrow", "normal", "wide"), (widths / widths.sum()).tolist())),
                          "goal_diff": float(np.mean(gd))}
         by_pc[name] = {b: float(e[(pc >= lo) & (pc <= hi)].mean()) if ((pc >= lo) & (pc <= hi)).any() else None
@@ -97,13 +96,18 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
     return summary
 
 
+def _mean(x: np.ndarray) -> float | None:
+    return float(x.mean()) if len(x) else None
+
+
 def format_table(summary: dict) -> str:
     """Markdown table of the evaluation."""
     lines = ["| policy | mean error [m] | ball | players | narrow | normal | wide | goal diff |",
              "|---|---|---|---|---|---|---|---|"]
     for n, s in summary.items():
         w = s["width_share"]
-        lines.append(f"| {n} | {s['mean_error']:.2f} | {s['ball_error']:.2f} | {s['players_error']:.2f} | "
+        m, b, p = (("-" if v is None else f"{v:.2f}") for v in (s["mean_error"], s["ball_error"], s["players_error"]))
+        lines.append(f"| {n} | {m} | {b} | {p} | "
                      f"{w['narrow']:.2f} | {w['normal']:.2f} | {w['wide']:.2f} | {s['goal_diff']:+.2f} |")
     return "\n".join(lines) + "\n"
 
@@ -116,8 +120,9 @@ def _plot(summary: dict, path: Path) -> None:
 
     names = list(summary)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
-    a1.bar(names, [summary[n]["players_error"] for n in names], color="#1b9e77", label="players")
-    a1.plot(names, [summary[n]["ball_error"] for n in names], "ko", label="ball")
+    a1.bar(names, [summary[n]["players_error"] or 0.0 for n in names], color="#1b9e77", label="players")
+    a1.plot(names, [np.nan if summary[n]["ball_error"] is None else summary[n]["ball_error"] for n in names], "ko",
+            label="ball")
     a1.set_ylabel("mean error [m]")
     a1.legend(fontsize=7)
     bottom = np.zeros(len(names))

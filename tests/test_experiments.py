@@ -10,7 +10,11 @@ import pytest
 
 ROOT = Path(__file__).parent.parent
 SCRIPTS = sorted(p for p in (ROOT / "experiments").glob("*.py") if not p.name.startswith("_"))
-TINY = {"cyrus_benchmark.py": ["--games", "3", "--test-games", "1", "--cycles", "150", "--epochs", "1"]}
+TINY = {"cyrus_benchmark.py": ["--games", "3", "--test-games", "1", "--cycles", "150", "--epochs", "1"],
+        "train_view_ppo.py": ["--total-timesteps", "256", "--n-envs", "2", "--episode-cycles", "100",
+                              "--n-steps", "64", "--eval-freq", "128"]}
+OUTPUTS = {"cyrus_benchmark.py": ["*/held_out/summary.json", "*/unseen_style/heatmap_all.png"],
+           "train_view_ppo.py": ["*/final_model.zip", "*/best_model.zip", "*/logs/progress.csv"]}
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
@@ -19,7 +23,8 @@ def test_experiment_runs(script, tmp_path):
     res = subprocess.run([sys.executable, str(script), "--out", str(tmp_path), *TINY[script.name]],
                          capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert res.returncode == 0, res.stderr[-2000:]
-    assert list(tmp_path.glob("*/held_out/summary.json")) and list(tmp_path.glob("*/unseen_style/heatmap_all.png"))
+    for pattern in OUTPUTS[script.name]:
+        assert list(tmp_path.glob(pattern)), pattern
 
 
 def test_there_are_experiments():

@@ -47,3 +47,23 @@ def test_view_evaluate_cli(tmp_path):
         assert abs(sum(v["width_share"].values()) - 1.0) < 1e-9
     assert s["narrow"]["width_share"]["narrow"] == 1.0 and s["wide"]["width_share"]["wide"] == 1.0
     assert (out / "policies.png").stat().st_size > 1000
+
+
+def test_trained_sb3_policy_is_usable(tmp_path):
+    from stable_baselines3 import PPO
+
+    from ss2d_env.envs.vision_env import SS2DVisionEnv
+    from ss2d_env.view_eval import evaluate_policies
+
+    env = SS2DVisionEnv({"match": {"max_cycles": 60}, "neck_bins": 3})
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, seed=0, verbose=0)
+    model.learn(total_timesteps=32)
+    path = tmp_path / "p.zip"
+    model.save(path)
+    s = evaluate_policies([str(path), "wide"], episodes=1, cycles=40, progress=False)
+    assert str(path) in s and 0 < s[str(path)]["mean_error"] < 100
+    with pytest.raises(FileNotFoundError):
+        make_policy(str(tmp_path / "missing.zip"))
+    (tmp_path / "bad.zip").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="loadable"):
+        make_policy(str(tmp_path / "bad.zip"))
