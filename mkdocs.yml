@@ -9,4 +9,5 @@ nav:
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
   - Game logs (rcg) and real games: rcg.md
+  - Learning where to look: view.md
   - Benchmarks: benchmarks.md
