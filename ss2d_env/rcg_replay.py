@@ -22,7 +22,7 @@ import numpy as np
 
 from .core.params import ServerParams
 from .core.see_message import message_objects, see_full
-from .core.sensor import VIEW_WIDTHS, deg2rad
+from .core.sensor import deg2rad
 from .io.rcg import PLAYER_FIELDS, read_rcg
 
 __all__ = ["check_sensor", "load_see_csv"]
@@ -128,5 +128,4 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
         out[cls] = tally[cls + "_ok"] / max(tally[cls + "_n"], 1)
         out[cls + "_n"] = tally[cls + "_n"]
     out["first_mismatches"] = mismatches
-    out["view_widths"] = VIEW_WIDTHS
     return out

@@ -12,6 +12,7 @@ import numpy as np
 
 from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
 from .fastmath import clip
+from .fastmath import wrap_angle as _wrap
 from .field import BALL, N_OBJECTS, Field
 from .localization import localize_batch
 from .params import ServerParams, coerce_config, register_config_type
@@ -312,6 +313,3 @@ _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
 _SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
 
-
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi

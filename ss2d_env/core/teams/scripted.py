@@ -16,6 +16,7 @@ import numpy as np
 
 from ..commands import CATCH, DASH, KICK, TURN, catch_reach, kick_power_for, kickable
 from ..fastmath import clip
+from ..fastmath import wrap_angle as _wrap
 from ..params import ServerParams
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
@@ -141,9 +142,6 @@ class ScriptedTeam:
         vel = rel / max(float(np.hypot(*rel)), 1e-6) * speed
         return kick_power_for(self.params, v.mates_pos[i], v.mates_body[i], v.ball_pos, v.ball_vel, vel)
 
-
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 class TeamPair:
