@@ -1,17 +1,17 @@
-"""Learn the view width of left_9 with PPO (stable-baselines3) on SS2DVision-v0.
+"""Learn where (neck) and how wide (view width) left_9 looks, with PPO (stable-baselines3).
 
 CleanRL-style: one file, dataclass arguments, one seeding block, config beside the results.
-Vectorised envs through ``make_vec_env`` (SubprocVecEnv with ``--n-envs > 1``), an EvalCallback
-on held-out seeds, CSV progress logs (TensorBoard too if installed), the best policy saved.
+Vectorised envs through ``make_vec_env`` (SubprocVecEnv with ``--n-envs > 1``) behind
+``VecNormalize`` (observations and rewards), evaluations on fixed held-out games (seed + 10000),
+CSV logs (TensorBoard too if installed), a progress bar, the best policy saved as
+``best_model.zip`` + ``best_model.normalize.json``.
 Tiny: ``python experiments/train_view_ppo.py --total-timesteps 512 --n-envs 1 --episode-cycles 128``.
-The learned policy is evaluated against the baselines with ``ss2d view evaluate`` (docs/view.md).
+Evaluate: ``ss2d view evaluate --policy RUN/best_model.zip,helios,wide`` (docs/view.md).
 """
 
 from __future__ import annotations
 
-import json
-import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from _args import parse
@@ -23,53 +23,50 @@ class Args:
 
     out: str = field(default="runs/view_ppo", metadata={"help": "output folder"})
     seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
-    total_timesteps: int = field(default=200_000, metadata={"help": "environment steps (cycles)"})
-    n_envs: int = field(default=2, metadata={"help": "parallel environments (SubprocVecEnv when > 1)"})
+    total_timesteps: int = field(default=500_000, metadata={"help": "environment steps (cycles)"})
+    n_envs: int = field(default=1, metadata={"help": "parallel environments (SubprocVecEnv when > 1)"})
     episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
-    neck_bins: int = field(default=0, metadata={"help": "0: width only; N: also pick one of N neck angles"})
+    neck_bins: int = field(default=3, metadata={"help": "0: width only; N: also one of N neck angles in [-90, 90]"})
     estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
-    n_steps: int = field(default=256, metadata={"help": "PPO rollout length per env"})
-    eval_freq: int = field(default=5000, metadata={"help": "evaluate every N steps (per env)"})
+    ball_weight: float = field(default=2.0, metadata={"help": "reward weight of the ball"})
+    near_ball_sigma: float = field(default=20.0, metadata={"help": "[m] player weight exp(-d_ball^2/(2 s^2))"})
+    n_steps: int = field(default=512, metadata={"help": "PPO rollout length per env"})
+    batch_size: int = field(default=256, metadata={"help": "PPO minibatch"})
+    gamma: float = field(default=0.95, metadata={"help": "discount (a look pays off over ~20 cycles)"})
+    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
+    ent_coef: float = field(default=0.01, metadata={"help": "entropy bonus"})
+    learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
+    eval_freq: int = field(default=25_000, metadata={"help": "evaluate every N steps (all envs together)"})
+    eval_episodes: int = field(default=2, metadata={"help": "held-out episodes per evaluation"})
+    progress: bool = field(default=True, metadata={"help": "progress bar"})
 
 
-def main(args: Args) -> None:
+def main(args: Args) -> Path:
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.logger import configure
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
+    from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
 
-    run = Path(args.out) / f"SS2DVision-v0__ppo__{args.seed}__{int(time.time())}"
-    run.mkdir(parents=True, exist_ok=True)
-    (run / "args.json").write_text(json.dumps(asdict(args), indent=1))
-    env_kwargs = {"config": {"match": {"max_cycles": args.episode_cycles}, "neck_bins": args.neck_bins,
-                             "estimator": args.estimator}}
+    run = new_run_dir(args.out, "ppo", args.seed, args)
+    kw = env_kwargs(args.episode_cycles, args.neck_bins, args.estimator, ball_weight=args.ball_weight,
+                    near_ball_sigma=args.near_ball_sigma)
     vec_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv
-    envs = make_vec_env("ss2d_env:SS2DVision-v0", n_envs=args.n_envs, seed=args.seed, env_kwargs=env_kwargs,
-                        vec_env_cls=vec_cls)
-    eval_env = make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, seed=args.seed + 10_000, env_kwargs=env_kwargs)
-    model = PPO("MlpPolicy", envs, n_steps=args.n_steps, batch_size=min(256, args.n_steps * args.n_envs),
-                seed=args.seed, verbose=0)
-    formats = ["csv", "stdout"]
-    try:
-        import tensorboard  # noqa: F401
-
-        formats.append("tensorboard")
-    except ImportError:
-        pass
-    model.set_logger(configure(str(run / "logs"), formats))
-    callback = EvalCallback(eval_env, best_model_save_path=str(run), log_path=str(run / "eval"),
-                            eval_freq=max(1, args.eval_freq // args.n_envs), n_eval_episodes=1, deterministic=True)
-    t0 = time.time()
-    model.learn(total_timesteps=args.total_timesteps, callback=callback, progress_bar=False)
-    model.save(run / "final_model")
-    (run / "result.json").write_text(json.dumps({"wall_s": time.time() - t0,
-                                                 "best_mean_reward": float(callback.best_mean_reward)}, indent=1))
+    envs = VecNormalize(make_vec_env("ss2d_env:SS2DVision-v0", n_envs=args.n_envs, seed=args.seed, env_kwargs=kw,
+                                     vec_env_cls=vec_cls), gamma=args.gamma)
+    eval_env = VecNormalize(make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, seed=args.seed + 10_000,
+                                         env_kwargs=kw), training=False, norm_reward=False)
+    model = PPO("MlpPolicy", envs, n_steps=args.n_steps, batch_size=min(args.batch_size, args.n_steps * args.n_envs),
+                gamma=args.gamma, gae_lambda=args.gae_lambda, ent_coef=args.ent_coef,
+                learning_rate=args.learning_rate, seed=args.seed, verbose=0)
+    result = learn_and_save(model, run, eval_env, eval_seed=args.seed + 10_000, eval_freq=args.eval_freq,
+                            eval_episodes=args.eval_episodes, total_timesteps=args.total_timesteps,
+                            progress=args.progress)
     envs.close()
     eval_env.close()
-    print(f"saved {run}")
+    print(f"saved {run} ({result['wall_s']:.0f} s, best eval reward {result['best_mean_reward']:.1f})")
+    return run
 
 
 if __name__ == "__main__":

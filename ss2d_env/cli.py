@@ -201,6 +201,18 @@ def _view_evaluate(args) -> int:
     return 0
 
 
+def _view_goals(args) -> int:
+    from .view_goals import evaluate_goals, format_goals
+
+    names = [n.strip() for n in args.policy.split(",") if n.strip()]
+    s = evaluate_goals(names, games=args.games, seed=args.seed, cycles=args.cycles, style=args.style,
+                       estimator=args.estimator, workers=args.workers, out=args.out)
+    print(format_goals(s))
+    if args.out:
+        print(f"wrote {args.out}/goals.json, goals.md, goals.png")
+    return 0
+
+
 def _demo(args) -> int:
     from .demo import run_demo
 
@@ -319,7 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="view policies (where and how wide to look)")
     vsub = view.add_subparsers(dest="action", required=True)
     p = vsub.add_parser("evaluate", help="estimation error and width use of view policies")
-    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios")
+    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned",
+                   help="comma-separated names (narrow normal wide round_robin random helios wide_scan learned) "
+                        "or a trained .zip")
     p.add_argument("--episodes", type=int, default=3)
     p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
     p.add_argument("--cycles", type=int, default=1000)
@@ -327,6 +341,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimator", default="helios")
     p.add_argument("--out", default=None)
     p.set_defaults(func=_view_evaluate)
+    p = vsub.add_parser("goals", help="goals of a belief team looking with each policy vs a true-state team")
+    p.add_argument("--policy", default="true_state,normal,helios,learned",
+                   help="conditions: true_state and/or view policies of the belief team")
+    p.add_argument("--games", type=int, default=4)
+    p.add_argument("--seed", type=int, default=500)
+    p.add_argument("--cycles", type=int, default=6000)
+    p.add_argument("--style", default="possession", help="scripted style of both teams")
+    p.add_argument("--estimator", default="helios", help="what the belief team's players estimate with")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--out", default=None)
+    p.set_defaults(func=_view_goals)
 
     p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
     p.add_argument("--cycles", type=int, default=1000)

@@ -9,11 +9,12 @@ scripted neck. Baselines: fixed widths, round robin, random, and HELIOS's heuris
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "SB3Policy", "make_policy",
-           "POLICIES"]
+__all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "WideScan", "SB3Policy",
+           "make_policy", "POLICIES", "LEARNED_PATH"]
 
 
 class ViewPolicy:
@@ -27,6 +28,10 @@ class ViewPolicy:
     def act(self, match, agent: int) -> tuple[int, float]:
         """(view width 0/1/2, wanted neck [deg] or NaN)."""
         raise NotImplementedError
+
+    def act_many(self, match, agents: list[int]) -> list[tuple[int, float]]:
+        """``act`` for several agents (one policy instance may serve a whole team)."""
+        return [self.act(match, a) for a in agents]
 
 
 class FixedWidth(ViewPolicy):
@@ -49,14 +54,16 @@ class RoundRobin(ViewPolicy):
     name = "round_robin"
 
     def reset(self, seed: int | None = None) -> None:
-        """Start with narrow."""
-        self.width = 0
+        """Every agent starts with narrow."""
+        self.width = {}
 
     def act(self, match, agent: int) -> tuple[int, float]:
         """Next width after each see."""
+        w = self.width.get(agent, 0)
         if match.saw[agent]:
-            self.width = (self.width + 1) % 3
-        return self.width, math.nan
+            w = (w + 1) % 3
+        self.width[agent] = w
+        return w, math.nan
 
 
 class RandomView(ViewPolicy):
@@ -112,43 +119,111 @@ class HeliosView(ViewPolicy):
         return width, best_neck
 
 
-class SB3Policy(ViewPolicy):
-    """A trained stable-baselines3 policy (``.zip`` from experiments/train_view_ppo.py).
+class WideScan(ViewPolicy):
+    """Wide, and the neck to +90 / -90 deg in turn after each see: 360 deg every two sees.
 
-    Its action space decides the meaning: Discrete(3) width, or MultiDiscrete([3, N]) width and
-    one of N neck angles in ``linspace(-90, 90, N)``.
+    Not one of HELIOS's behaviours: a hand-made baseline that shows how much the neck alone buys.
     """
 
-    def __init__(self, path: str) -> None:
-        from stable_baselines3 import PPO
+    name = "wide_scan"
 
-        from .envs.common import neck_targets
+    def reset(self, seed: int | None = None) -> None:
+        """Start on the left side."""
+        self.sign = {}
 
-        try:
-            self.model = PPO.load(path, device="cpu")
-        except (ValueError, OSError, KeyError) as exc:
-            raise ValueError(f"{path}: not a loadable stable-baselines3 PPO policy ({exc})") from None
-        self.name = str(path)
+    def act(self, match, agent: int) -> tuple[int, float]:
+        """Wide; flip the neck side whenever a see arrived."""
+        s = self.sign.get(agent, 1.0)
+        if match.saw[agent]:
+            s = -s
+        self.sign[agent] = s
+        return 2, 90.0 * s
+
+
+class SB3Policy(ViewPolicy):
+    """A trained stable-baselines3 policy (PPO or DQN ``.zip`` from experiments/train_view_*.py).
+
+    Its action space decides the meaning: Discrete(3) width, or MultiDiscrete([3, N]) width and
+    one of N neck angles in ``linspace(-90, 90, N)``. A flat Discrete(3 N) space (DQN) is read
+    as width ``a // N``, neck ``a % N``. If ``X.normalize.json`` lies beside ``X.zip`` (training
+    behind VecNormalize), observations are normalised with it first.
+    """
+
+    def __init__(self, path: str, name: str | None = None) -> None:
+        from stable_baselines3 import DQN, PPO
+
+        from .envs.common import OBS_SIZE, neck_targets
+        from .rl import ObsNormalizer, normalizer_path
+
+        self.model = None
+        errors = []
+        for algo in (PPO, DQN):
+            try:
+                self.model = algo.load(path, device="cpu")
+                break
+            except Exception as exc:  # noqa: BLE001  (SB3 raises many kinds on a foreign or corrupt zip)
+                errors.append(f"{algo.__name__}: {type(exc).__name__}: {exc}")
+        if self.model is None:
+            raise ValueError(f"{path}: not a loadable stable-baselines3 PPO/DQN policy ({'; '.join(errors)})")
+        if self.model.observation_space.shape != (OBS_SIZE,):
+            raise ValueError(f"{path}: observation shape {self.model.observation_space.shape}, "
+                             f"SS2DVision-v0 has ({OBS_SIZE},)")
+        self.name = name or str(path)
         space = self.model.action_space
-        self.necks = neck_targets(int(space.nvec[1])) if hasattr(space, "nvec") and len(space.nvec) > 1 else None
+        norm = normalizer_path(path)
+        self.normalize = ObsNormalizer.load(norm) if norm.exists() else None
+        self.flat_necks = 0
+        if hasattr(space, "nvec"):
+            self.necks = neck_targets(int(space.nvec[1])) if len(space.nvec) > 1 else None
+        elif int(space.n) > 3:
+            if space.n % 3:
+                raise ValueError(f"{path}: Discrete({space.n}) is not 3 widths x N necks")
+            self.flat_necks = int(space.n) // 3
+            self.necks = neck_targets(self.flat_necks)
+        else:
+            self.necks = None
 
     def act(self, match, agent: int) -> tuple[int, float]:
         """The policy's action on the agent's observation."""
+        return self.act_many(match, [agent])[0]
+
+    def act_many(self, match, agents: list[int]) -> list[tuple[int, float]]:
+        """One batched forward pass for several agents."""
         from .envs.common import observe
 
-        action, _ = self.model.predict(observe(match, agent), deterministic=True)
-        a = np.atleast_1d(action)
-        return int(a[0]), float(self.necks[int(a[1])]) if self.necks is not None else math.nan
+        obs = np.stack([observe(match, a) for a in agents])
+        if self.normalize is not None:
+            obs = self.normalize(obs)
+        actions, _ = self.model.predict(obs, deterministic=True)
+        out = []
+        for a in np.asarray(actions).reshape(len(agents), -1):
+            if self.flat_necks:
+                w, n = divmod(int(a[0]), self.flat_necks)
+                out.append((w, float(self.necks[n])))
+            else:
+                out.append((int(a[0]), float(self.necks[int(a[1])]) if self.necks is not None else math.nan))
+        return out
+
+
+LEARNED_PATH = Path(__file__).parent / "data" / "learned_view.zip"
+
+
+def _learned() -> SB3Policy:
+    if not LEARNED_PATH.exists():
+        raise FileNotFoundError(f"the shipped policy {LEARNED_PATH} is missing from this installation")
+    return SB3Policy(str(LEARNED_PATH), name="learned")
 
 
 POLICIES = {"narrow": lambda: FixedWidth(0), "normal": lambda: FixedWidth(1), "wide": lambda: FixedWidth(2),
-            "round_robin": RoundRobin, "random": RandomView, "helios": HeliosView}
+            "round_robin": RoundRobin, "random": RandomView, "helios": HeliosView, "wide_scan": WideScan,
+            "learned": _learned}
 
 
 def make_policy(name: str) -> ViewPolicy:
     """A baseline by name, or a trained policy by the path of its ``.zip``.
 
-    (The name ``learned`` is reserved for a policy shipped with the package; none is shipped yet.)
+    ``learned`` is the policy shipped with the package (``ss2d_env/data/learned_view.zip``,
+    trained with experiments/train_view_ppo.py; docs/view.md says how and what it measures).
     """
     if name.endswith(".zip"):
         import os

@@ -3,8 +3,10 @@
 For every policy and every seeded episode, the agent (default left_9) looks with the policy
 while both scripted teams play; an estimator (default ``helios``) runs on the agent's tracker.
 Errors [m] are against the truth, over the objects the agent has seen at least once (its own slot
-excluded), every cycle. Goal difference is the agent's team's; the scripted teams decide from the
-true state, so looking cannot change it yet (belief-driven play is the next step).
+excluded), every cycle; ``weighted_error`` is the reward's measure of SS2DVision-v0 (ball weight 2,
+players by closeness to the ball). Goal difference is the agent's team's; here the teams decide
+from the true state, so it cannot change — ``ss2d view goals`` (``view_goals.py``) lets belief
+teams play.
 """
 
 from __future__ import annotations
@@ -15,10 +17,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import Observation, make_estimator
+from estimators.base import make_estimator
 
 from .benchmark import POS_BUCKETS
+from .core.belief_team import tracker_observation
 from .core.match import Match, MatchConfig
+from .envs.common import EnvConfig, weighted_error
 from .io.atomic import atomic_write, atomic_write_text
 from .policies import make_policy
 
@@ -29,8 +33,8 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
     match = Match(MatchConfig(max_cycles=cycles), seed=seed)
     policy.reset(seed)
     estimator.reset(params=match.params)
-    errs, pcs, kinds, widths = [], [], [], np.zeros(3)
-    row = agent - 1
+    errs, pcs, kinds, widths, weighted = [], [], [], np.zeros(3), []
+    reward_cfg = EnvConfig()
     while not match.done:
         width, neck = policy.act(match, agent)
         view = np.full(23, -1)
@@ -39,14 +43,10 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
         if not np.isnan(neck):
             neck_cmd[agent] = neck - np.rad2deg(match.field.neck[agent])
         match.step(view=view, neck=neck_cmd)
-        tr = match.tracker
-        obs = Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
-                                      tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
-                                      view_width=int(match.view_width[agent]),
-                                      face=float(match.field.body[agent] + match.field.neck[agent]),
-                                      dist_error=tr.dist_error[row])
+        obs = tracker_observation(match, agent)
         estimator.update(obs)
         pred = estimator.predict().pos
+        weighted.append(weighted_error(match, agent, pred, reward_cfg))
         widths[int(match.view_width[agent])] += 1
         sel = obs.pos_count < 1000
         sel[agent] = False
@@ -56,7 +56,8 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
         kinds.append(j)
     side = 0 if agent <= 11 else 1
     score = match.referee.score
-    return np.concatenate(errs), np.concatenate(pcs), np.concatenate(kinds), widths, score[side] - score[1 - side]
+    return (np.concatenate(errs), np.concatenate(pcs), np.concatenate(kinds), widths, score[side] - score[1 - side],
+            float(np.mean(weighted)))
 
 
 def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, cycles: int = 1000,
@@ -69,9 +70,10 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
     for name in policies:
         pol = make_policy(name)
         est = make_estimator(estimator)
-        all_e, all_pc, all_j, widths, gd = [], [], [], np.zeros(3), []
+        all_e, all_pc, all_j, widths, gd, wtd = [], [], [], np.zeros(3), [], []
         for ep in tqdm(range(episodes), desc=name, unit="episode", disable=not progress):
-            e, pc, j, w, g = _run(pol, est, seed + ep, cycles, agent)
+            e, pc, j, w, g, we = _run(pol, est, seed + ep, cycles, agent)
+            wtd.append(we)
             all_e.append(e)
             all_pc.append(pc)
             all_j.append(j)
@@ -80,7 +82,8 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
         e, pc, j = np.concatenate(all_e), np.concatenate(all_pc), np.concatenate(all_j)
         summary[name] = {"mean_error": _mean(e), "ball_error": _mean(e[j == 0]), "players_error": _mean(e[j > 0]),
                          "width_share": dict(zip(("narrow", "normal", "wide"), (widths / widths.sum()).tolist())),
-                         "goal_diff": float(np.mean(gd))}
+                         "goal_diff": float(np.mean(gd)), "weighted_error": float(np.mean(wtd)),
+                         "weighted_error_per_episode": wtd}
         by_pc[name] = {b: float(e[(pc >= lo) & (pc <= hi)].mean()) if ((pc >= lo) & (pc <= hi)).any() else None
                        for b, lo, hi in POS_BUCKETS}
     if out:

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .belief_team import BeliefPlay
 from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
 from .fastmath import clip
 from .fastmath import wrap_angle as _wrap
@@ -46,6 +47,8 @@ class MatchConfig:
     landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
     self_localization: bool = False  # observers localise from flags (needs landmarks) instead of exact pose
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
+    belief_sides: tuple = ()  # "left"/"right": those players decide from their own world model
+    belief_estimator: str = "helios"  # the estimator the belief players run on their tracker slots
 
     def __post_init__(self) -> None:
         if isinstance(self.params, dict):
@@ -59,6 +62,15 @@ class MatchConfig:
             raise ValueError("MatchConfig.team_names must be two non-empty strings")
         if self.self_localization and not self.landmarks:
             raise ValueError("MatchConfig.self_localization needs landmarks=True (flags to localise from)")
+        object.__setattr__(self, "belief_sides", tuple(self.belief_sides))
+        if not set(self.belief_sides) <= {"left", "right"}:
+            raise ValueError(f"MatchConfig.belief_sides must hold 'left' and/or 'right', got {self.belief_sides!r}")
+        if self.belief_sides:
+            from estimators.base import REGISTRY
+
+            if self.belief_estimator not in REGISTRY or self.belief_estimator in ("dnn", "lstm", "joint"):
+                raise ValueError("MatchConfig.belief_estimator must be one of last_seen, helios, kalman, "
+                                 f"got {self.belief_estimator!r}")
         if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
             raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
 
@@ -98,9 +110,12 @@ class Match:
         self.tracker = Tracker(p, self.observers)
         self.self_estimate = np.full((N_OBJECTS, 2), np.nan)  # localised own positions (option)
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
+        self.last_see_cycle = np.full(N_OBJECTS, -1000, dtype=np.int64)  # cycle of each observer's latest see
         self.last_see: SeeBatch | None = None
         self.caught = False
         self.command_counts = np.zeros((N_OBJECTS, len(COMMAND_COUNTERS)), dtype=np.int64)
+        self.beliefs = (BeliefPlay(self, self.config.belief_sides, self.config.belief_estimator)
+                        if self.config.belief_sides else None)
         self._kick_off(0)
         self._sense()
 
@@ -171,8 +186,15 @@ class Match:
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
                                      restart_side=restart, taker=taker,
                                      taker_may_kick=ref.may_take())
+        if self.beliefs is not None:
+            def decide(b, bv, m, mv, bd, o):
+                return self.pair.decide(b, bv, m, mv, bd, o, self.rng, restart_side=restart, taker=taker,
+                                        taker_may_kick=ref.may_take())
+
+            self.beliefs.decide(self, decide, sign, body, k, pw, di)
         kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
-        ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        ball_dist = (np.hypot(*(f.pos[1:] - f.pos[BALL]).T) if self.beliefs is None
+                     else self.beliefs.ball_distance(self))
         rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:])
         req_view[1:], neck_moment[1:] = rv, nm
         if view is not None:
@@ -254,12 +276,15 @@ class Match:
         due = advance_see_counter(self.see_counter, self.view_width)
         due[BALL] = False
         self.saw = due
+        self.last_see_cycle[due] = self.referee.cycle
         self.last_see, est, ok = sense_and_track(
             self.params, self.sensor_rng, self.tracker, due, f.pos, f.vel, f.body, f.neck, self.view_width,
             self.focus_dist, self.focus_dir, gaussian=self.config.sensor_mode == "gaussian",
             landmarks=self.config.landmarks, self_localization=self.config.self_localization)
         if ok is not None:
             self.self_estimate[ok] = est[ok]
+        if self.beliefs is not None:
+            self.beliefs.update(self)
 
     # ------------------------------------------------------------------ views
     def sense_body(self, index: int) -> dict:

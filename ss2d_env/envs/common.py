@@ -1,7 +1,9 @@
 """Shared pieces of the two fronts: observation layout, reward, action validation.
 
 Observation of one agent (float32, DESIGN.md section 6), global rcssserver frame:
-``self`` block (``SELF_FEATURES``) then 23 object rows (``OBJECT_FEATURES``) in the order
+``self`` block (``SELF_FEATURES``; ``since_see``: cycles since its last see, capped at 3 — the
+agent knows its see timing, and where the neck points matters only in a see cycle) then 23
+object rows (``OBJECT_FEATURES``) in the order
 ball, left_1..11, right_1..11. Believed values are the tracker's last sightings; a never-seen
 object has zeros with ``pos_count = 1000`` and ``known = 0`` (missing is flagged, not faked).
 """
@@ -19,12 +21,12 @@ __all__ = ["SELF_FEATURES", "OBJECT_FEATURES", "EnvConfig", "observe", "weighted
            "agent_names", "agent_index", "OBS_SIZE", "obs_bounds"]
 
 SELF_FEATURES = ("x", "y", "vx", "vy", "body", "neck", "narrow", "normal", "wide", "saw",
-                 "stamina", "cycle_frac")
+                 "since_see", "stamina", "cycle_frac")
 OBJECT_FEATURES = ("x", "y", "vx", "vy", "body", "pos_count", "vel_count", "body_count",
                    "seen", "ident", "known")
 OBS_SIZE = len(SELF_FEATURES) + 23 * len(OBJECT_FEATURES)
 
-_SELF_HI = np.array([60, 40, 3, 3, np.pi, np.pi / 2, 1, 1, 1, 1, 1, 1], dtype=np.float32)
+_SELF_HI = np.array([60, 40, 3, 3, np.pi, np.pi / 2, 1, 1, 1, 1, 3, 1, 1], dtype=np.float32)
 _OBJ_HI = np.array([200, 200, 10, 10, np.pi, 1000, 1000, 1000, 1, 1, 1], dtype=np.float32)
 
 
@@ -34,13 +36,14 @@ def obs_bounds() -> tuple[np.ndarray, np.ndarray]:
     lo = -hi
     lo[len(SELF_FEATURES):] = np.tile(np.array([-200, -200, -10, -10, -np.pi, 0, 0, 0, 0, 0, 0],
                                                dtype=np.float32), 23)
-    lo[6:12] = 0.0
+    lo[6:13] = 0.0
     return lo.astype(np.float32), hi.astype(np.float32)
 
 
-def agent_names() -> list[str]:
-    """PettingZoo agent names: left_1..left_11, right_1..right_11."""
-    return [f"left_{i}" for i in range(1, 12)] + [f"right_{i}" for i in range(1, 12)]
+def agent_names(team: str = "all") -> list[str]:
+    """PettingZoo agent names: left_1..left_11, right_1..right_11 (or one team's)."""
+    sides = ("left", "right") if team == "all" else (team,)
+    return [f"{side}_{i}" for side in sides for i in range(1, 12)]
 
 
 def agent_index(name: str) -> int:
@@ -66,12 +69,16 @@ class EnvConfig:
     focus_bins: int = 0  # 0: default focus; N >= 2: the agent picks one of N focus distances [0, 40] m
     ball_weight: float = 2.0  # reward weight of the ball
     near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
-    estimator: str = "last_seen"  # whose error the reward measures (a registered estimator name)
+    estimator: str = "helios"  # whose error the reward measures: helios (librcsc-like), kalman, last_seen
+    parallel_agents: str = "all"  # PettingZoo env: "all" 22 players are agents, or one team ("left"/"right")
 
     def __post_init__(self) -> None:
         if isinstance(self.match, dict):
             object.__setattr__(self, "match", MatchConfig.coerce(self.match))
         agent_index(self.agent)
+        if self.parallel_agents not in ("all", "left", "right"):
+            raise ValueError("EnvConfig.parallel_agents must be 'all', 'left' or 'right', "
+                             f"got {self.parallel_agents!r}")
         for name in ("neck_bins", "focus_bins"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v == 1 or v < 0:
@@ -98,6 +105,7 @@ def observe(match: Match, agent: int) -> np.ndarray:
     w = int(match.view_width[agent])
     own = np.array([f.pos[agent, 0], f.pos[agent, 1], f.vel[agent, 0], f.vel[agent, 1], f.body[agent],
                     f.neck[agent], w == 0, w == 1, w == 2, match.saw[agent],
+                    min(match.cycle - match.last_see_cycle[agent], 3),
                     f.stamina[agent] / match.params.stamina_max, match.cycle / match.end_cycle],
                    dtype=np.float64)
     known = tr.pos_count[row] < 1000
@@ -151,18 +159,13 @@ class BeliefReward:
 
     def believed(self, match: Match, agent: int) -> np.ndarray:
         """Update the agent's estimator with this cycle's slots; its positions (23, 2) [m]."""
-        from estimators.base import Observation
+        from ..core.belief_team import tracker_observation
 
         tr, row = match.tracker, agent - 1
         if self.fast_last_seen:  # the same positions as estimators.last_seen, without the object churn
             return np.where((tr.pos_count[row] < 1000)[:, None], tr.pos[row], 0.0)
-        obs = Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
-                                      tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
-                                      view_width=int(match.view_width[agent]),
-                                      face=float(match.field.body[agent] + match.field.neck[agent]),
-                                      dist_error=tr.dist_error[row])
         e = self.est[agent]
-        e.update(obs)
+        e.update(tracker_observation(match, agent))
         return e.predict().pos
 
 

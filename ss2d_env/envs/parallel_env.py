@@ -17,9 +17,10 @@ __all__ = ["SS2DVisionParallelEnv", "parallel_env"]
 
 
 class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
-    """All 22 players look; their bodies are moved by the scripted teams.
+    """All 22 players (or one team: ``parallel_agents``) look; the scripted teams move their bodies.
 
-    Agents ``left_1..left_11, right_1..right_11``. Action per agent:
+    Agents ``left_1..left_11, right_1..right_11`` (``parallel_agents="left"``: only the left
+    team's; the others look with the scripted behaviour). Action per agent:
     ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with ``neck`` the wanted neck
     angle [deg, relative to the body]; with ``focus_bins > 0`` also
     ``focus=Box([0, -90], [40, 90])``: the v18 focus point (distance [m], direction [deg]).
@@ -38,7 +39,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        self.possible_agents = agent_names()
+        self.possible_agents = agent_names(self.config.parallel_agents)
         self.agents: list[str] = []
         self._index = {a: agent_index(a) for a in self.possible_agents}
         self.match: Match | None = None

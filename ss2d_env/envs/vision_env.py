@@ -42,14 +42,14 @@ class SS2DVisionEnv(gym.Env):
     (towards the cone centre): ``MultiDiscrete([3, (N,) F])``.
 
     ## Observation Space
-    ``Box(float32, (265,))``: a self block (x, y, vx, vy, body, neck, view one-hot, saw,
+    ``Box(float32, (266,))``: a self block (x, y, vx, vy, body, neck, view one-hot, saw, since_see,
     stamina, cycle fraction) then 23 rows (ball, left_1..11, right_1..11) of believed x, y, vx,
     vy, body, pos_count, vel_count, body_count, seen, ident, known. Global rcssserver frame
     (metres, m/cycle, radians). See ``ss2d_env.envs.common``.
 
     ## Rewards
     Minus the weighted mean error [m] of the positions believed by the agent's estimator
-    (``estimator``, default ``last_seen``: the tracker's last sighting; ``helios``/``kalman``
+    (``estimator``, default ``helios``: librcsc-like; ``last_seen`` (the last sighting) or ``kalman``
     possible) against the truth: ball weight 2, players ``exp(-d_ball^2 / (2 * 20^2))``.
     Narrow sees fresh but little; wide sees much but every third cycle only.
 

@@ -1,0 +1,68 @@
+"""A shared view policy for a whole team, learned with PPO on the PettingZoo env.
+
+CleanRL-style: one file, dataclass arguments. Every player of the team (default left) is one
+slot of an SB3 VecEnv (``ss2d_env.team_vec_env.TeamVecEnv``, our small stand-in for
+SuperSuit), so one policy learns from 11 players' experience at once; the other team looks
+with the scripted behaviour. Reward per player: minus its own estimator's weighted error.
+Observations and action space (``MultiDiscrete([3, N])``) are those of SS2DVision-v0, so the
+saved ``best_model.zip`` runs there, in ``ss2d view evaluate`` and in ``ss2d view goals``.
+For clusters, RLlib's multi-agent PPO on the same ParallelEnv (``ParallelPettingZooEnv``) is the
+documented path (docs/view.md); Ray is not needed here.
+Tiny: ``python experiments/train_view_team.py --total-timesteps 1100 --episode-cycles 64``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from _args import parse
+
+
+@dataclass
+class Args:
+    """Shared-policy PPO for one team on the PettingZoo env."""
+
+    out: str = field(default="runs/view_team", metadata={"help": "output folder"})
+    seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
+    total_timesteps: int = field(default=1_000_000, metadata={"help": "player steps (11 per cycle)"})
+    team: str = field(default="left", metadata={"help": "left or right"})
+    episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
+    neck_bins: int = field(default=3, metadata={"help": "N neck angles in [-90, 90]"})
+    estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
+    n_steps: int = field(default=128, metadata={"help": "PPO rollout length per player"})
+    batch_size: int = field(default=352, metadata={"help": "PPO minibatch"})
+    gamma: float = field(default=0.95, metadata={"help": "discount"})
+    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
+    ent_coef: float = field(default=0.01, metadata={"help": "entropy bonus"})
+    learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
+    eval_freq: int = field(default=110_000, metadata={"help": "evaluate every N player steps"})
+    progress: bool = field(default=True, metadata={"help": "progress bar"})
+
+
+def main(args: Args) -> Path:
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.team_vec_env import TeamVecEnv
+
+    run = new_run_dir(args.out, "team_ppo", args.seed, args)
+    cfg = env_kwargs(args.episode_cycles, 0, args.estimator)["config"]
+    envs = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed), gamma=args.gamma)
+    eval_env = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed + 10_000),
+                            training=False, norm_reward=False)
+    model = PPO("MlpPolicy", envs, n_steps=args.n_steps, batch_size=min(args.batch_size, args.n_steps * 11),
+                gamma=args.gamma, gae_lambda=args.gae_lambda, ent_coef=args.ent_coef,
+                learning_rate=args.learning_rate, seed=args.seed, verbose=0)
+    # one evaluation episode per slot = one held-out match of the whole team
+    result = learn_and_save(model, run, eval_env, eval_seed=args.seed + 10_000, eval_freq=args.eval_freq,
+                            eval_episodes=11, total_timesteps=args.total_timesteps, progress=args.progress)
+    envs.close()
+    eval_env.close()
+    print(f"saved {run} ({result['wall_s']:.0f} s, best eval reward {result['best_mean_reward']:.1f})")
+    return run
+
+
+if __name__ == "__main__":
+    main(parse(Args))
