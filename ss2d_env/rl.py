@@ -157,7 +157,7 @@ def FlatViewNeck(env):  # noqa: N802  (a wrapper factory: gymnasium is imported 
     class _Flat(gym.ActionWrapper):
         def __init__(self, env):
             super().__init__(env)
-            nvec = env.action_space.nvec
+            nvec = getattr(env.action_space, "nvec", ())
             if len(nvec) != 2 or nvec[0] != 3:
                 raise ValueError(f"FlatViewNeck needs MultiDiscrete([3, N]), got {env.action_space}")
             self.n_neck = int(nvec[1])

@@ -37,6 +37,14 @@ def test_parallel_api():
     parallel_api_test(ss2d_env.parallel_env(match={"max_cycles": 40}), num_cycles=50)
 
 
+def test_parallel_env_of_one_team():
+    env = ss2d_env.parallel_env(match={"max_cycles": 40}, parallel_agents="right")
+    parallel_api_test(env, num_cycles=10)
+    assert env.possible_agents == [f"right_{i}" for i in range(1, 12)]
+    with pytest.raises(ValueError, match="parallel_agents"):
+        ss2d_env.parallel_env(parallel_agents="middle")
+
+
 def _rollout_gym(seed, n=220):
     env = gym.make("SS2DVision-v0", config=SMALL)
     obs, _ = env.reset(seed=seed)
