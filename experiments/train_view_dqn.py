@@ -36,9 +36,11 @@ class Args:
     eval_freq: int = field(default=25_000, metadata={"help": "evaluate every N steps"})
     eval_episodes: int = field(default=2, metadata={"help": "held-out episodes per evaluation"})
     progress: bool = field(default=True, metadata={"help": "progress bar"})
+    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
 
 
 def main(args: Args) -> Path:
+    import torch
     from stable_baselines3 import DQN
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
@@ -48,6 +50,7 @@ def main(args: Args) -> Path:
 
     if args.neck_bins < 2:
         raise SystemExit("--neck-bins must be >= 2 (the neck is part of the DQN action)")
+    torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "dqn", args.seed, args)
     kw = env_kwargs(args.episode_cycles, args.neck_bins, args.estimator)
     vec_cls = SubprocVecEnv if args.n_envs > 1 else DummyVecEnv

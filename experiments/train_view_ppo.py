@@ -5,6 +5,8 @@ Vectorised envs through ``make_vec_env`` (SubprocVecEnv with ``--n-envs > 1``) b
 ``VecNormalize`` (observations and rewards), evaluations on fixed held-out games (seed + 10000),
 CSV logs (TensorBoard too if installed), a progress bar, the best policy saved as
 ``best_model.zip`` + ``best_model.normalize.json``.
+``--imitate wide_scan`` first imitates a baseline (DAgger: behaviour cloning of the actor plus
+the states the clone reaches itself), then PPO fine-tunes it on the reward.
 Tiny: ``python experiments/train_view_ppo.py --total-timesteps 512 --n-envs 1 --episode-cycles 128``.
 Evaluate: ``ss2d view evaluate --policy RUN/best_model.zip,helios,wide`` (docs/view.md).
 """
@@ -36,19 +38,28 @@ class Args:
     gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
     ent_coef: float = field(default=0.01, metadata={"help": "entropy bonus"})
     learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
+    clip_range: float = field(default=0.2, metadata={"help": "PPO clip range"})
+    n_epochs: int = field(default=10, metadata={"help": "PPO epochs per rollout"})
     eval_freq: int = field(default=25_000, metadata={"help": "evaluate every N steps (all envs together)"})
     eval_episodes: int = field(default=2, metadata={"help": "held-out episodes per evaluation"})
+    imitate: str = field(default="", metadata={"help": "pretrain by imitating a baseline policy (e.g. wide_scan)"})
+    imitate_cycles: int = field(default=20_000, metadata={"help": "teacher cycles for the imitation"})
+    imitate_epochs: int = field(default=5, metadata={"help": "imitation epochs"})
+    imitate_rounds: int = field(default=3, metadata={"help": "DAgger rounds (1: plain behaviour cloning)"})
     progress: bool = field(default=True, metadata={"help": "progress bar"})
+    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
 
 
 def main(args: Args) -> Path:
+    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
-    from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.rl import dagger, env_kwargs, learn_and_save, new_run_dir
 
+    torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "ppo", args.seed, args)
     kw = env_kwargs(args.episode_cycles, args.neck_bins, args.estimator, ball_weight=args.ball_weight,
                     near_ball_sigma=args.near_ball_sigma)
@@ -59,7 +70,11 @@ def main(args: Args) -> Path:
                                          env_kwargs=kw), training=False, norm_reward=False)
     model = PPO("MlpPolicy", envs, n_steps=args.n_steps, batch_size=min(args.batch_size, args.n_steps * args.n_envs),
                 gamma=args.gamma, gae_lambda=args.gae_lambda, ent_coef=args.ent_coef,
-                learning_rate=args.learning_rate, seed=args.seed, verbose=0)
+                learning_rate=args.learning_rate, clip_range=args.clip_range, n_epochs=args.n_epochs, seed=args.seed,
+                verbose=0)
+    if args.imitate:  # a warm start: the RL phase then improves on the teacher
+        dagger(model, envs, kw, args.imitate, cycles=args.imitate_cycles, rounds=args.imitate_rounds,
+               epochs=args.imitate_epochs, seed=args.seed + 20_000)
     result = learn_and_save(model, run, eval_env, eval_seed=args.seed + 10_000, eval_freq=args.eval_freq,
                             eval_episodes=args.eval_episodes, total_timesteps=args.total_timesteps,
                             progress=args.progress)

@@ -38,15 +38,18 @@ class Args:
     learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
     eval_freq: int = field(default=110_000, metadata={"help": "evaluate every N player steps"})
     progress: bool = field(default=True, metadata={"help": "progress bar"})
+    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
 
 
 def main(args: Args) -> Path:
+    import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
     from ss2d_env.team_vec_env import TeamVecEnv
 
+    torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "team_ppo", args.seed, args)
     cfg = env_kwargs(args.episode_cycles, 0, args.estimator)["config"]
     envs = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed), gamma=args.gamma)

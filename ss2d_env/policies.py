@@ -120,24 +120,18 @@ class HeliosView(ViewPolicy):
 
 
 class WideScan(ViewPolicy):
-    """Wide, and the neck to +90 / -90 deg in turn after each see: 360 deg every two sees.
+    """Wide, and the neck to the other side (+90 / -90 deg) after each see: 360 deg every two sees.
 
     Not one of HELIOS's behaviours: a hand-made baseline that shows how much the neck alone buys.
+    Stateless (it reads the current neck), so it can also label states it did not lead to.
     """
 
     name = "wide_scan"
 
-    def reset(self, seed: int | None = None) -> None:
-        """Start on the left side."""
-        self.sign = {}
-
     def act(self, match, agent: int) -> tuple[int, float]:
-        """Wide; flip the neck side whenever a see arrived."""
-        s = self.sign.get(agent, 1.0)
-        if match.saw[agent]:
-            s = -s
-        self.sign[agent] = s
-        return 2, 90.0 * s
+        """Wide; flip the neck side whenever a see arrived, else hold it."""
+        side = 1.0 if match.field.neck[agent] >= 0.0 else -1.0
+        return 2, 90.0 * (-side if match.saw[agent] else side)
 
 
 class SB3Policy(ViewPolicy):
@@ -186,6 +180,26 @@ class SB3Policy(ViewPolicy):
     def act(self, match, agent: int) -> tuple[int, float]:
         """The policy's action on the agent's observation."""
         return self.act_many(match, [agent])[0]
+
+    def predict(self, obs: np.ndarray) -> np.ndarray:
+        """The action for raw SS2DVision-v0 observation(s), in the env's ``MultiDiscrete([3, N])`` form.
+
+        Use it in a plain env loop: ``env = gym.make("SS2DVision-v0", neck_bins=N)`` with the
+        policy's N (``policy.neck_bins``); a flat DQN action is unflattened.
+        """
+        o = np.asarray(obs, dtype=np.float32)
+        if self.normalize is not None:
+            o = self.normalize(o)
+        a, _ = self.model.predict(o, deterministic=True)
+        a = np.asarray(a)
+        if self.flat_necks:
+            return np.stack(np.divmod(a, self.flat_necks), axis=-1).astype(np.int64)
+        return a
+
+    @property
+    def neck_bins(self) -> int:
+        """N of the policy's neck angles (0: width only)."""
+        return 0 if self.necks is None else len(self.necks)
 
     def act_many(self, match, agents: list[int]) -> list[tuple[int, float]]:
         """One batched forward pass for several agents."""
