@@ -46,6 +46,7 @@ class Args:
     imitate_cycles: int = field(default=20_000, metadata={"help": "teacher cycles for the imitation"})
     imitate_epochs: int = field(default=5, metadata={"help": "imitation epochs"})
     imitate_rounds: int = field(default=3, metadata={"help": "DAgger rounds (1: plain behaviour cloning)"})
+    critic_warmup: int = field(default=50_000, metadata={"help": "after imitation: steps with the actor frozen"})
     progress: bool = field(default=True, metadata={"help": "progress bar"})
     torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
 
@@ -57,7 +58,7 @@ def main(args: Args) -> Path:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
-    from ss2d_env.rl import dagger, env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.rl import actor_freeze_callback, dagger, env_kwargs, learn_and_save, new_run_dir
 
     torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "ppo", args.seed, args)
@@ -72,12 +73,14 @@ def main(args: Args) -> Path:
                 gamma=args.gamma, gae_lambda=args.gae_lambda, ent_coef=args.ent_coef,
                 learning_rate=args.learning_rate, clip_range=args.clip_range, n_epochs=args.n_epochs, seed=args.seed,
                 verbose=0)
+    extra = []
     if args.imitate:  # a warm start: the RL phase then improves on the teacher
         dagger(model, envs, kw, args.imitate, cycles=args.imitate_cycles, rounds=args.imitate_rounds,
                epochs=args.imitate_epochs, seed=args.seed + 20_000)
+        extra.append(actor_freeze_callback(args.critic_warmup))
     result = learn_and_save(model, run, eval_env, eval_seed=args.seed + 10_000, eval_freq=args.eval_freq,
                             eval_episodes=args.eval_episodes, total_timesteps=args.total_timesteps,
-                            progress=args.progress)
+                            progress=args.progress, extra_callbacks=extra)
     envs.close()
     eval_env.close()
     print(f"saved {run} ({result['wall_s']:.0f} s, best eval reward {result['best_mean_reward']:.1f})")

@@ -17,7 +17,7 @@ from .io.atomic import atomic_write_text
 
 __all__ = ["ObsNormalizer", "save_normalizer", "normalizer_path", "env_kwargs", "SaveNormalizerOnBest",
            "fixed_seed_eval_callback", "new_run_dir", "learn_and_save", "FlatViewNeck", "teacher_rollouts",
-           "behaviour_clone", "dagger"]
+           "behaviour_clone", "dagger", "actor_freeze_callback"]
 
 
 def normalizer_path(policy_zip: str | Path) -> Path:
@@ -113,7 +113,7 @@ def new_run_dir(out: str | Path, algo: str, seed: int, args) -> Path:
 
 
 def learn_and_save(model, run: Path, eval_env, *, eval_seed: int, eval_freq: int, eval_episodes: int,
-                   total_timesteps: int, progress: bool) -> dict:
+                   total_timesteps: int, progress: bool, extra_callbacks=()) -> dict:
     """Train with CSV (+TensorBoard if installed) logs and fixed-seed evaluations; save the policies.
 
     Writes ``best_model.zip`` (+ normaliser) at each new best evaluation, ``final_model.zip``
@@ -137,7 +137,7 @@ def learn_and_save(model, run: Path, eval_env, *, eval_seed: int, eval_freq: int
                                         n_eval_episodes=eval_episodes, deterministic=True,
                                         callback_on_new_best=SaveNormalizerOnBest(run), verbose=0)
     t0 = time.time()
-    model.learn(total_timesteps=total_timesteps, callback=callback, progress_bar=progress)
+    model.learn(total_timesteps=total_timesteps, callback=[callback, *extra_callbacks], progress_bar=progress)
     model.save(run / "final_model")
     vn = model.get_vec_normalize_env()
     if vn is not None:
@@ -260,3 +260,30 @@ def dagger(model, vec_normalize, kw: dict, teacher: str, *, cycles: int = 20_000
         behaviour_clone(model, vec_normalize, obs, act, epochs=epochs, seed=seed + r, fit_normalizer=False)
         log(f"imitation round {r}: accuracy on its own states {acc:.3f}, {len(obs)} cycles in all")
     return acc
+
+
+def actor_freeze_callback(steps: int):
+    """An SB3 callback that keeps a PPO actor fixed for the first ``steps`` steps (critic warm-up).
+
+    After imitation the actor is good but the critic is random: PPO's first advantages are noise
+    and would undo the imitation. Freezing ``mlp_extractor.policy_net`` and ``action_net`` lets the
+    value function learn the imitated policy's returns first.
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Freeze(BaseCallback):
+        def _actor_params(self):
+            pol = self.model.policy
+            return list(pol.mlp_extractor.policy_net.parameters()) + list(pol.action_net.parameters())
+
+        def _on_training_start(self) -> None:
+            for p in self._actor_params():
+                p.requires_grad_(steps <= 0)
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= steps:
+                for p in self._actor_params():
+                    p.requires_grad_(True)
+            return True
+
+    return _Freeze()

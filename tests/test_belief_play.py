@@ -114,3 +114,29 @@ def test_flat_action_wrapper_and_normaliser(tmp_path):
         ObsNormalizer.load(bad)
     with pytest.raises(ValueError, match="finite"):
         ObsNormalizer([np.nan], [1.0])
+
+
+def test_imitation_reaches_the_teacher_with_dagger():
+    """DAgger on a tiny budget: the clone's actions match wide_scan on its own states."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import ss2d_env  # noqa: F401
+    from ss2d_env.rl import dagger, env_kwargs, teacher_rollouts
+
+    torch.manual_seed(0)
+    kw = env_kwargs(200, 3, "last_seen")
+    envs = VecNormalize(make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, seed=0, env_kwargs=kw))
+    model = PPO("MlpPolicy", envs, n_steps=64, seed=0, verbose=0)
+    acc = dagger(model, envs, kw, "wide_scan", cycles=2000, rounds=3, epochs=10, seed=1, log=lambda *_: None)
+    assert acc >= 0.0
+    o, a = teacher_rollouts(kw, "wide_scan", 300, seed=99, learner=model, vec_normalize=envs)
+    assert set(a[:, 0]) == {2} and set(a[:, 1]) <= {0, 2}  # the teacher: wide, neck -90 / +90
+    with torch.no_grad():
+        x = torch.as_tensor(envs.normalize_obs(o), dtype=torch.float32)
+        pred = model.policy.get_distribution(x).get_actions(deterministic=True).numpy()
+    assert (pred == a).all(axis=1).mean() > 0.9
+    with pytest.raises(ValueError, match="neck_bins"):
+        teacher_rollouts(env_kwargs(50, 0, "last_seen"), "wide_scan", 10, seed=0)
