@@ -79,7 +79,7 @@ def test_team_vec_env_and_its_policy_in_the_gym_env(tmp_path):
     v = TeamVecEnv({"match": {"max_cycles": 20}}, neck_bins=3, seed=0)
     o = v.reset()
     assert o.shape == (11, v.observation_space.shape[0])
-    for t in range(20):
+    for _ in range(20):
         o, r, d, info = v.step(np.tile([2, 0], (11, 1)))
         assert r.shape == (11,) and np.isfinite(r).all()
     assert d.all() and "terminal_observation" in info[0]  # all 11 end together, then a reset

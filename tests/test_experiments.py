@@ -15,13 +15,15 @@ TINY = {"cyrus_benchmark.py": ["--games", "3", "--test-games", "1", "--cycles", 
                               "--n-steps", "64", "--eval-freq", "128", "--no-progress"],
         "train_view_dqn.py": ["--total-timesteps", "300", "--episode-cycles", "100", "--learning-starts", "100",
                               "--eval-freq", "200", "--eval-episodes", "1", "--no-progress"],
+        "view_report.py": ["--runs", "", "--baselines", "wide,helios", "--episodes", "1", "--cycles", "50"],
         "train_view_team.py": ["--total-timesteps", "1408", "--episode-cycles", "64", "--n-steps", "64",
                                "--eval-freq", "704", "--no-progress"]}
 OUTPUTS = {"cyrus_benchmark.py": ["*/held_out/summary.json", "*/unseen_style/heatmap_all.png"],
            "train_view_ppo.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json",
                                  "*/logs/progress.csv"],
            "train_view_dqn.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json"],
-           "train_view_team.py": ["*/final_model.zip", "*/best_model.zip", "*/final_model.normalize.json"]}
+           "view_report.py": ["--runs", "", "--baselines", "wide,helios", "--episodes", "1", "--cycles", "50"],
+        "train_view_team.py": ["*/final_model.zip", "*/best_model.zip", "*/final_model.normalize.json"]}
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
