@@ -22,8 +22,8 @@ OUTPUTS = {"cyrus_benchmark.py": ["*/held_out/summary.json", "*/unseen_style/hea
            "train_view_ppo.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json",
                                  "*/logs/progress.csv"],
            "train_view_dqn.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json"],
-           "view_report.py": ["--runs", "", "--baselines", "wide,helios", "--episodes", "1", "--cycles", "50"],
-        "train_view_team.py": ["*/final_model.zip", "*/best_model.zip", "*/final_model.normalize.json"]}
+           "view_report.py": ["report.json", "report.md"],
+           "train_view_team.py": ["*/final_model.zip", "*/best_model.zip", "*/final_model.normalize.json"]}
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
