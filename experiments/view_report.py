@@ -4,7 +4,8 @@ For every run folder (``RUN/best_model.zip`` and ``RUN/final_model.zip``), the b
 on *validation* episodes (``--val-seed``) is kept; then the baselines and the kept models are
 scored on *test* episodes (``--test-seed``, never used for any choice) with ``ss2d view
 evaluate``'s measure. Runs are grouped by their folder's parent (e.g. ``runs/view_dqn``) and
-reported as mean +- sd over seeds. Writes ``report.json`` and ``report.md`` into ``--out``;
+reported as mean +- sd over seeds. Writes ``report.json``, ``report.md`` and ``policies.png``
+(labels ``group/seed``) into ``--out``;
 ``--ship PATH`` copies the group's best run on validation to PATH (+ its normaliser).
 Tiny: ``python experiments/view_report.py --runs "" --baselines wide,helios --episodes 1 --cycles 50``.
 """
@@ -38,7 +39,7 @@ class Args:
 def main(args: Args) -> dict:
     from ss2d_env.io.atomic import atomic_write_text
     from ss2d_env.rl import normalizer_path
-    from ss2d_env.view_eval import evaluate_policies
+    from ss2d_env.view_eval import evaluate_policies, plot_summary
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -69,6 +70,9 @@ def main(args: Args) -> dict:
     report["config"] = {k: getattr(args, k) for k in ("episodes", "cycles", "test_seed", "val_seed")}
     atomic_write_text(out / "report.json", json.dumps(report, indent=1))
     atomic_write_text(out / "report.md", _markdown(report))
+    label = {pick: f"{Path(run).parent.name}/{Path(run).name.split('__')[2] if '__' in run else Path(run).name}"
+             for run, pick in chosen.items()}
+    plot_summary({label.get(n, n): test[n] for n in names}, out / "policies.png")
     print(_markdown(report))
     if args.ship and groups:
         first = next(iter(groups.values()))

@@ -95,7 +95,7 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
                                                            "cycles": cycles, "agent": agent,
                                                            "estimator": estimator}, indent=1))
         atomic_write_text(out / "summary.md", format_table(summary))
-        _plot(summary, out / "policies.png")
+        plot_summary(summary, out / "policies.png")
     return summary
 
 
@@ -115,7 +115,8 @@ def format_table(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _plot(summary: dict, path: Path) -> None:
+def plot_summary(summary: dict, path: Path) -> None:
+    """Bar plots of the errors and the width shares of evaluated policies (PNG, atomic)."""
     import matplotlib
 
     matplotlib.use("Agg")

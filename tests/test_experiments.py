@@ -22,7 +22,7 @@ OUTPUTS = {"cyrus_benchmark.py": ["*/held_out/summary.json", "*/unseen_style/hea
            "train_view_ppo.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json",
                                  "*/logs/progress.csv"],
            "train_view_dqn.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json"],
-           "view_report.py": ["report.json", "report.md"],
+           "view_report.py": ["report.json", "report.md", "policies.png"],
            "train_view_team.py": ["*/final_model.zip", "*/best_model.zip", "*/final_model.normalize.json"]}
 
 
