@@ -189,8 +189,19 @@ def _rcg_write(args) -> int:
     return 0
 
 
+def _one_torch_thread() -> None:
+    """Small policy MLPs run several times faster on one thread than on contended cores."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(1)
+
+
 def _view_evaluate(args) -> int:
     from .view_eval import evaluate_policies, format_table
+
+    _one_torch_thread()
 
     names = [n.strip() for n in args.policy.split(",") if n.strip()]
     s = evaluate_policies(names, episodes=args.episodes, seed=args.seed, cycles=args.cycles,
@@ -203,6 +214,8 @@ def _view_evaluate(args) -> int:
 
 def _view_goals(args) -> int:
     from .view_goals import evaluate_goals, format_goals
+
+    _one_torch_thread()
 
     names = [n.strip() for n in args.policy.split(",") if n.strip()]
     s = evaluate_goals(names, games=args.games, seed=args.seed, cycles=args.cycles, style=args.style,

@@ -51,6 +51,12 @@ def play_game(condition: str, seed: int, cycles: int, style: str = "possession",
 
 
 def _play(job):
+    try:  # worker processes: one torch thread each (policy MLPs are tiny)
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        pass
     return play_game(*job)
 
 

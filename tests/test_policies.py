@@ -43,7 +43,8 @@ def test_view_evaluate_cli(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert set(s) == {"narrow", "wide", "helios"}
     for v in s.values():
-        assert set(v) == {"mean_error", "ball_error", "players_error", "width_share", "goal_diff"}
+        assert set(v) == {"mean_error", "ball_error", "players_error", "width_share", "goal_diff", "weighted_error",
+                          "weighted_error_per_episode"}
         assert abs(sum(v["width_share"].values()) - 1.0) < 1e-9
     assert s["narrow"]["width_share"]["narrow"] == 1.0 and s["wide"]["width_share"]["wide"] == 1.0
     assert (out / "policies.png").stat().st_size > 1000
@@ -67,3 +68,24 @@ def test_trained_sb3_policy_is_usable(tmp_path):
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="loadable"):
         make_policy(str(tmp_path / "bad.zip"))
+
+
+def test_shipped_learned_policy_runs_in_the_gym_env():
+    import gymnasium as gym
+
+    import ss2d_env  # noqa: F401
+    from ss2d_env.policies import LEARNED_PATH
+    from ss2d_env.rl import normalizer_path
+
+    assert LEARNED_PATH.exists() and normalizer_path(LEARNED_PATH).exists()
+    info = json.loads(LEARNED_PATH.with_suffix(".json").read_text())
+    assert {"algo", "seed", "timesteps", "train_wall_s", "test"} <= set(info)
+    pol = make_policy("learned")
+    assert pol.name == "learned" and pol.neck_bins >= 2
+    env = gym.make("SS2DVision-v0", neck_bins=pol.neck_bins, match={"max_cycles": 30})
+    obs, _ = env.reset(seed=0)
+    for _ in range(30):
+        a = pol.predict(obs)
+        assert env.action_space.contains(a)
+        obs, r, term, trunc, _ = env.step(a)
+    assert trunc
