@@ -37,6 +37,9 @@ class Args:
 
 
 def main(args: Args) -> dict:
+    import torch
+
+    torch.set_num_threads(1)  # policy MLPs are tiny
     from ss2d_env.io.atomic import atomic_write_text
     from ss2d_env.rl import normalizer_path
     from ss2d_env.view_eval import evaluate_policies, plot_summary
