@@ -22,7 +22,7 @@ class Args:
 
     out: str = field(default="runs/view_dqn", metadata={"help": "output folder"})
     seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
-    total_timesteps: int = field(default=300_000, metadata={"help": "environment steps (cycles)"})
+    total_timesteps: int = field(default=500_000, metadata={"help": "environment steps (cycles)"})
     n_envs: int = field(default=1, metadata={"help": "parallel environments (SubprocVecEnv when > 1)"})
     episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
     neck_bins: int = field(default=3, metadata={"help": "N neck angles in [-90, 90] (actions: 3 N)"})

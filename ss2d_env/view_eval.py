@@ -123,7 +123,7 @@ def plot_summary(summary: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = list(summary)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(max(9.0, 0.8 * len(names)), 3.6))
     a1.bar(names, [summary[n]["players_error"] or 0.0 for n in names], color="#1b9e77", label="players")
     a1.plot(names, [np.nan if summary[n]["ball_error"] is None else summary[n]["ball_error"] for n in names], "ko",
             label="ball")
