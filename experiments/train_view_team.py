@@ -30,6 +30,8 @@ class Args:
     episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
     neck_bins: int = field(default=3, metadata={"help": "N neck angles in [-90, 90]"})
     estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
+    ball_weight: float = field(default=2.0, metadata={"help": "reward weight of the ball"})
+    belief: bool = field(default=False, metadata={"help": "the team plays on its beliefs while it learns to look"})
     n_steps: int = field(default=128, metadata={"help": "PPO rollout length per player"})
     batch_size: int = field(default=352, metadata={"help": "PPO minibatch"})
     gamma: float = field(default=0.95, metadata={"help": "discount"})
@@ -51,7 +53,10 @@ def main(args: Args) -> Path:
 
     torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "team_ppo", args.seed, args)
-    cfg = env_kwargs(args.episode_cycles, 0, args.estimator)["config"]
+    cfg = env_kwargs(args.episode_cycles, 0, args.estimator, ball_weight=args.ball_weight)["config"]
+    if args.belief:
+        cfg["match"]["belief_sides"] = [args.team]
+        cfg["match"]["belief_estimator"] = args.estimator
     envs = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed), gamma=args.gamma)
     eval_env = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed + 10_000),
                             training=False, norm_reward=False)

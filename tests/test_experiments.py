@@ -16,7 +16,7 @@ TINY = {"cyrus_benchmark.py": ["--games", "3", "--test-games", "1", "--cycles", 
         "train_view_dqn.py": ["--total-timesteps", "300", "--episode-cycles", "100", "--learning-starts", "100",
                               "--eval-freq", "200", "--eval-episodes", "1", "--no-progress"],
         "view_report.py": ["--runs", "", "--baselines", "wide,helios", "--episodes", "1", "--cycles", "50"],
-        "train_view_team.py": ["--total-timesteps", "1408", "--episode-cycles", "64", "--n-steps", "64",
+        "train_view_team.py": ["--total-timesteps", "1408", "--episode-cycles", "64", "--n-steps", "64", "--belief",
                                "--eval-freq", "704", "--no-progress"]}
 OUTPUTS = {"cyrus_benchmark.py": ["*/held_out/summary.json", "*/unseen_style/heatmap_all.png"],
            "train_view_ppo.py": ["*/final_model.zip", "*/best_model.zip", "*/best_model.normalize.json",
