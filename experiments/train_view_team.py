@@ -46,7 +46,7 @@ class Args:
 def main(args: Args) -> Path:
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
     from ss2d_env.team_vec_env import TeamVecEnv
@@ -57,9 +57,10 @@ def main(args: Args) -> Path:
     if args.belief:
         cfg["match"]["belief_sides"] = [args.team]
         cfg["match"]["belief_estimator"] = args.estimator
-    envs = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed), gamma=args.gamma)
-    eval_env = VecNormalize(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed + 10_000),
-                            training=False, norm_reward=False)
+    envs = VecNormalize(VecMonitor(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed)),
+                        gamma=args.gamma)
+    eval_env = VecNormalize(VecMonitor(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins,
+                                                  seed=args.seed + 10_000)), training=False, norm_reward=False)
     model = PPO("MlpPolicy", envs, n_steps=args.n_steps, batch_size=min(args.batch_size, args.n_steps * 11),
                 gamma=args.gamma, gae_lambda=args.gae_lambda, ent_coef=args.ent_coef,
                 learning_rate=args.learning_rate, seed=args.seed, verbose=0)
