@@ -344,8 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="view policies (where and how wide to look)")
     vsub = view.add_subparsers(dest="action", required=True)
     p = vsub.add_parser("evaluate", help="estimation error and width use of view policies")
-    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned",
-                   help="comma-separated names (narrow normal wide round_robin random helios wide_scan learned) "
+    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned,learned_team",
+                   help="comma-separated names (narrow normal wide round_robin random helios wide_scan learned "
+                        "learned_team) "
                         "or a trained .zip")
     p.add_argument("--episodes", type=int, default=3)
     p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
@@ -355,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None)
     p.set_defaults(func=_view_evaluate)
     p = vsub.add_parser("goals", help="goals of a belief team looking with each policy vs a true-state team")
-    p.add_argument("--policy", default="true_state,normal,helios,learned",
+    p.add_argument("--policy", default="true_state,normal,helios,learned,learned_team",
                    help="conditions: true_state and/or view policies of the belief team")
     p.add_argument("--games", type=int, default=4)
     p.add_argument("--seed", type=int, default=500)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "WideScan", "SB3Policy",
-           "make_policy", "POLICIES", "LEARNED_PATH"]
+           "make_policy", "POLICIES", "LEARNED_PATH", "LEARNED_TEAM_PATH"]
 
 
 class ViewPolicy:
@@ -219,25 +219,29 @@ class SB3Policy(ViewPolicy):
         return out
 
 
-LEARNED_PATH = Path(__file__).parent / "data" / "learned_view.zip"
+LEARNED_PATH = Path(__file__).parent / "data" / "learned_view.zip"  # DQN, left_9's estimation error
+LEARNED_TEAM_PATH = Path(__file__).parent / "data" / "learned_team_view.zip"  # team PPO, trained on beliefs
 
 
-def _learned() -> SB3Policy:
-    if not LEARNED_PATH.exists():
-        raise FileNotFoundError(f"the shipped policy {LEARNED_PATH} is missing from this installation")
-    return SB3Policy(str(LEARNED_PATH), name="learned")
+def _shipped(path: Path, name: str) -> SB3Policy:
+    if not path.exists():
+        raise FileNotFoundError(f"the shipped policy {path} is missing from this installation")
+    return SB3Policy(str(path), name=name)
 
 
 POLICIES = {"narrow": lambda: FixedWidth(0), "normal": lambda: FixedWidth(1), "wide": lambda: FixedWidth(2),
             "round_robin": RoundRobin, "random": RandomView, "helios": HeliosView, "wide_scan": WideScan,
-            "learned": _learned}
+            "learned": lambda: _shipped(LEARNED_PATH, "learned"),
+            "learned_team": lambda: _shipped(LEARNED_TEAM_PATH, "learned_team")}
 
 
 def make_policy(name: str) -> ViewPolicy:
     """A baseline by name, or a trained policy by the path of its ``.zip``.
 
-    ``learned`` is the policy shipped with the package (``ss2d_env/data/learned_view.zip``,
-    trained with experiments/train_view_ppo.py; docs/view.md says how and what it measures).
+    Shipped with the package (docs/view.md says how they were trained and what they measure):
+    ``learned`` (``data/learned_view.zip``, DQN, trained on left_9's estimation error) and
+    ``learned_team`` (``data/learned_team_view.zip``, one PPO policy for a whole team, trained
+    while the team played on its beliefs).
     """
     if name.endswith(".zip"):
         import os

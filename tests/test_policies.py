@@ -70,18 +70,20 @@ def test_trained_sb3_policy_is_usable(tmp_path):
         make_policy(str(tmp_path / "bad.zip"))
 
 
-def test_shipped_learned_policy_runs_in_the_gym_env():
+@pytest.mark.parametrize("name", ["learned", "learned_team"])
+def test_shipped_learned_policy_runs_in_the_gym_env(name):
     import gymnasium as gym
 
     import ss2d_env  # noqa: F401
-    from ss2d_env.policies import LEARNED_PATH
+    from ss2d_env.policies import LEARNED_PATH, LEARNED_TEAM_PATH
     from ss2d_env.rl import normalizer_path
 
-    assert LEARNED_PATH.exists() and normalizer_path(LEARNED_PATH).exists()
-    info = json.loads(LEARNED_PATH.with_suffix(".json").read_text())
+    path = LEARNED_PATH if name == "learned" else LEARNED_TEAM_PATH
+    assert path.exists() and normalizer_path(path).exists()
+    info = json.loads(path.with_suffix(".json").read_text())
     assert {"algo", "seed", "timesteps", "train_wall_s", "test"} <= set(info)
-    pol = make_policy("learned")
-    assert pol.name == "learned" and pol.neck_bins >= 2
+    pol = make_policy(name)
+    assert pol.name == name and pol.neck_bins >= 2
     env = gym.make("SS2DVision-v0", neck_bins=pol.neck_bins, match={"max_cycles": 30})
     obs, _ = env.reset(seed=0)
     for _ in range(30):
