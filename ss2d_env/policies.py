@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "WideScan", "SB3Policy",
-           "make_policy", "POLICIES", "LEARNED_PATH", "LEARNED_TEAM_PATH"]
+           "make_policy", "look_commands", "POLICIES", "LEARNED_PATH",
+           "LEARNED_TEAM_PATH"]
 
 
 class ViewPolicy:
@@ -227,6 +228,20 @@ def _shipped(path: Path, name: str) -> SB3Policy:
     if not path.exists():
         raise FileNotFoundError(f"the shipped policy {path} is missing from this installation")
     return SB3Policy(str(path), name=name)
+
+
+def look_commands(match, choices: dict[int, tuple[int, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """``Match.step`` view and neck arrays from ``{agent: (width, wanted neck [deg] or NaN)}``.
+
+    The wanted neck angle (relative to the body) becomes a turn_neck moment from the current
+    neck; NaN keeps the scripted neck, agents not named keep the scripted look.
+    """
+    view, neck = np.full(23, -1), np.full(23, np.nan)
+    for a, (w, wanted) in choices.items():
+        view[a] = w
+        if not np.isnan(wanted):
+            neck[a] = wanted - np.rad2deg(match.field.neck[a])
+    return view, neck
 
 
 POLICIES = {"narrow": lambda: FixedWidth(0), "normal": lambda: FixedWidth(1), "wide": lambda: FixedWidth(2),

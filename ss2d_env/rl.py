@@ -17,7 +17,7 @@ from .io.atomic import atomic_write_text
 
 __all__ = ["ObsNormalizer", "save_normalizer", "normalizer_path", "env_kwargs", "SaveNormalizerOnBest",
            "fixed_seed_eval_callback", "new_run_dir", "learn_and_save", "FlatViewNeck", "teacher_rollouts",
-           "behaviour_clone", "dagger", "actor_freeze_callback"]
+           "behaviour_clone", "clone_actions", "dagger", "actor_freeze_callback"]
 
 
 def normalizer_path(policy_zip: str | Path) -> Path:
@@ -231,9 +231,17 @@ def behaviour_clone(model, vec_normalize, obs: np.ndarray, actions: np.ndarray, 
             opt.zero_grad()
             loss.backward()
             opt.step()
+    return float((clone_actions(model, vec_normalize, obs) == actions).all(axis=1).mean())
+
+
+def clone_actions(model, vec_normalize, obs: np.ndarray) -> np.ndarray:
+    """The SB3 policy's deterministic actions (n, k) for raw observations (n, d)."""
+    import torch
+
     with torch.no_grad():
-        pred = pol.get_distribution(x).get_actions(deterministic=True)
-    return float((pred.reshape(y.shape) == y).all(dim=-1).float().mean())
+        x = torch.as_tensor(vec_normalize.normalize_obs(obs), dtype=torch.float32)
+        a = model.policy.get_distribution(x).get_actions(deterministic=True).numpy()
+    return a.reshape(len(obs), -1)
 
 
 def dagger(model, vec_normalize, kw: dict, teacher: str, *, cycles: int = 20_000, rounds: int = 3,
@@ -250,12 +258,7 @@ def dagger(model, vec_normalize, kw: dict, teacher: str, *, cycles: int = 20_000
     log(f"imitation round 0: {len(obs)} teacher cycles, accuracy {acc:.3f}")
     for r in range(1, rounds):
         o, a = teacher_rollouts(kw, teacher, cycles // 2, seed=seed + r, learner=model, vec_normalize=vec_normalize)
-        import torch
-
-        with torch.no_grad():
-            x = torch.as_tensor(vec_normalize.normalize_obs(o), dtype=torch.float32)
-            pred = model.policy.get_distribution(x).get_actions(deterministic=True).numpy().reshape(a.shape)
-        acc = float((pred == a).all(axis=1).mean())
+        acc = float((clone_actions(model, vec_normalize, o) == a).all(axis=1).mean())
         obs, act = np.concatenate([obs, o]), np.concatenate([act, a])
         behaviour_clone(model, vec_normalize, obs, act, epochs=epochs, seed=seed + r, fit_normalizer=False)
         log(f"imitation round {r}: accuracy on its own states {acc:.3f}, {len(obs)} cycles in all")

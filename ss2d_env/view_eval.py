@@ -24,7 +24,7 @@ from .core.belief_team import tracker_observation
 from .core.match import Match, MatchConfig
 from .envs.common import EnvConfig, weighted_error
 from .io.atomic import atomic_write, atomic_write_text
-from .policies import make_policy
+from .policies import look_commands, make_policy
 
 __all__ = ["evaluate_policies"]
 
@@ -37,11 +37,7 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
     reward_cfg = EnvConfig()
     while not match.done:
         width, neck = policy.act(match, agent)
-        view = np.full(23, -1)
-        view[agent] = width
-        neck_cmd = np.full(23, np.nan)
-        if not np.isnan(neck):
-            neck_cmd[agent] = neck - np.rad2deg(match.field.neck[agent])
+        view, neck_cmd = look_commands(match, {agent: (width, neck)})
         match.step(view=view, neck=neck_cmd)
         obs = tracker_observation(match, agent)
         estimator.update(obs)

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from .core.match import Match, MatchConfig
 from .io.atomic import atomic_write, atomic_write_text
-from .policies import make_policy
+from .policies import look_commands, make_policy
 
 __all__ = ["play_game", "evaluate_goals", "TRUE_STATE"]
 
@@ -37,13 +37,9 @@ def play_game(condition: str, seed: int, cycles: int, style: str = "possession",
     if policy is not None:
         policy.reset(seed)
     widths = np.zeros(3)
-    view, neck_cmd = np.full(23, -1), np.full(23, np.nan)
     while not match.done:
-        if policy is not None:
-            for a, (w, neck) in zip(agents, policy.act_many(match, agents)):
-                view[a] = w
-                neck_cmd[a] = np.nan if np.isnan(neck) else neck - np.rad2deg(match.field.neck[a])
-        match.step(view=view, neck=neck_cmd)
+        choices = {} if policy is None else dict(zip(agents, policy.act_many(match, agents)))
+        match.step(*look_commands(match, choices))
         widths += np.bincount(match.view_width[1:12], minlength=3)
     score = match.referee.score
     return {"condition": condition, "seed": seed, "goals_for": int(score[0]), "goals_against": int(score[1]),
