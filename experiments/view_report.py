@@ -13,7 +13,6 @@ Tiny: ``python experiments/view_report.py --runs "" --baselines wide,helios --ep
 from __future__ import annotations
 
 import json
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,7 +39,7 @@ def main(args: Args) -> dict:
     import torch
 
     torch.set_num_threads(1)  # policy MLPs are tiny
-    from ss2d_env.io.atomic import atomic_write_text
+    from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
     from ss2d_env.rl import normalizer_path
     from ss2d_env.view_eval import evaluate_policies, plot_summary
 
@@ -81,10 +80,9 @@ def main(args: Args) -> dict:
         first = next(iter(groups.values()))
         run, pick = min(first, key=lambda m: val[m[0]])
         dest = Path(args.ship)
-        dest.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(pick, dest)
+        atomic_write_bytes(dest, Path(pick).read_bytes())
         if normalizer_path(pick).exists():
-            shutil.copyfile(normalizer_path(pick), normalizer_path(dest))
+            atomic_write_bytes(normalizer_path(dest), normalizer_path(pick).read_bytes())
         print(f"shipped {pick} -> {dest}")
     return report
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .io.atomic import atomic_write_text
 
-__all__ = ["ObsNormalizer", "save_normalizer", "normalizer_path", "env_kwargs", "SaveNormalizerOnBest",
+__all__ = ["ObsNormalizer", "save_normalizer", "save_model", "normalizer_path", "env_kwargs", "SaveNormalizerOnBest",
            "fixed_seed_eval_callback", "new_run_dir", "learn_and_save", "FlatViewNeck", "teacher_rollouts",
            "behaviour_clone", "clone_actions", "dagger", "actor_freeze_callback"]
 
@@ -70,12 +70,23 @@ def env_kwargs(episode_cycles: int, neck_bins: int, estimator: str, *, ball_weig
                        "ball_weight": ball_weight, "near_ball_sigma": near_ball_sigma}}
 
 
+def save_model(model, path: str | Path) -> None:
+    """``model.save`` to ``path`` (a ``.zip``) through a temp file and a rename: never half-written."""
+    from .io.atomic import atomic_write
+
+    atomic_write(Path(path), model.save)
+
+
 def SaveNormalizerOnBest(run: Path):  # noqa: N802  (a factory of an SB3 callback class instance)
-    """An SB3 callback for EvalCallback(callback_on_new_best=...): saves the best model's normaliser."""
+    """An SB3 callback for EvalCallback(callback_on_new_best=...): the best model, atomically.
+
+    Writes ``best_model.zip`` and its normaliser (SB3's own best-model save writes in place).
+    """
     from stable_baselines3.common.callbacks import BaseCallback
 
     class _Save(BaseCallback):
         def _on_step(self) -> bool:
+            save_model(self.model, run / "best_model.zip")
             vn = self.model.get_vec_normalize_env()
             if vn is not None:
                 save_normalizer(vn, normalizer_path(run / "best_model.zip"))
@@ -116,7 +127,7 @@ def learn_and_save(model, run: Path, eval_env, *, eval_seed: int, eval_freq: int
                    total_timesteps: int, progress: bool, extra_callbacks=()) -> dict:
     """Train with CSV (+TensorBoard if installed) logs and fixed-seed evaluations; save the policies.
 
-    Writes ``best_model.zip`` (+ normaliser) at each new best evaluation, ``final_model.zip``
+    Writes (atomically) ``best_model.zip`` (+ normaliser) at each new best evaluation, ``final_model.zip``
     (+ normaliser) at the end, ``eval/evaluations.npz`` and ``result.json`` (wall time, steps,
     best mean evaluation reward = minus the summed weighted error of an episode).
     """
@@ -132,13 +143,13 @@ def learn_and_save(model, run: Path, eval_env, *, eval_seed: int, eval_freq: int
     except ImportError:
         pass
     model.set_logger(configure(str(run / "logs"), formats))
-    callback = fixed_seed_eval_callback(eval_env, eval_seed, best_model_save_path=str(run),
+    callback = fixed_seed_eval_callback(eval_env, eval_seed, best_model_save_path=None,
                                         log_path=str(run / "eval"), eval_freq=max(1, eval_freq // model.n_envs),
                                         n_eval_episodes=eval_episodes, deterministic=True,
                                         callback_on_new_best=SaveNormalizerOnBest(run), verbose=0)
     t0 = time.time()
     model.learn(total_timesteps=total_timesteps, callback=[callback, *extra_callbacks], progress_bar=progress)
-    model.save(run / "final_model")
+    save_model(model, run / "final_model.zip")
     vn = model.get_vec_normalize_env()
     if vn is not None:
         save_normalizer(vn, normalizer_path(run / "final_model.zip"))

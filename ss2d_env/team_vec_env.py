@@ -52,7 +52,12 @@ class TeamVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         """Translate the (11, 2) actions into the parallel env's Dict actions."""
-        a = np.asarray(actions).reshape(self.num_envs, 2)
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs, 2) or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"actions must be {self.num_envs} x 2 integers (width, neck bin), got shape {a.shape} "
+                             f"dtype {a.dtype}")
+        if (a[:, 0] < 0).any() or (a[:, 0] > 2).any() or (a[:, 1] < 0).any() or (a[:, 1] >= len(self.necks)).any():
+            raise ValueError(f"actions outside MultiDiscrete([3, {len(self.necks)}]): {a.tolist()}")
         self._actions = {n: {"view_width": int(w), "neck": np.array([self.necks[int(k)]], dtype=np.float32)}
                          for n, (w, k) in zip(self.names, a)}
 

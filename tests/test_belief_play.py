@@ -87,6 +87,9 @@ def test_team_vec_env_and_its_policy_in_the_gym_env(tmp_path):
     assert np.array_equal(w.reset(), TeamVecEnv({"match": {"max_cycles": 20}}, neck_bins=3, seed=0).reset())
     with pytest.raises(ValueError, match="team"):
         TeamVecEnv(team="centre")
+    for bad in (np.zeros((11, 2)), np.zeros((10, 2), dtype=int), np.tile([3, 0], (11, 1)), np.tile([0, 3], (11, 1))):
+        with pytest.raises(ValueError, match="actions"):
+            w.step_async(bad)
     model = PPO("MlpPolicy", w, n_steps=16, batch_size=88, verbose=0)
     model.learn(176)
     model.save(tmp_path / "team.zip")
@@ -130,8 +133,7 @@ def test_imitation_reaches_the_teacher_with_dagger():
     kw = env_kwargs(200, 3, "last_seen")
     envs = VecNormalize(make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, seed=0, env_kwargs=kw))
     model = PPO("MlpPolicy", envs, n_steps=64, seed=0, verbose=0)
-    acc = dagger(model, envs, kw, "wide_scan", cycles=2000, rounds=3, epochs=10, seed=1, log=lambda *_: None)
-    assert acc >= 0.0
+    dagger(model, envs, kw, "wide_scan", cycles=2000, rounds=3, epochs=10, seed=1, log=lambda *_: None)
     o, a = teacher_rollouts(kw, "wide_scan", 300, seed=99, learner=model, vec_normalize=envs)
     assert set(a[:, 0]) == {2} and set(a[:, 1]) <= {0, 2}  # the teacher: wide, neck -90 / +90
     with torch.no_grad():
