@@ -250,9 +250,11 @@ def _parse_player(item: list, players, counts, point, attention, seen: set) -> N
     if len(atoms) not in (8, 10):
         raise RcgError(f"{who}: needs type state x y vx vy body neck [point_x point_y], got {len(atoms)} fields")
     ptype = _int(atoms[0], f"{who} type")
-    if ptype < 0:
-        raise RcgError(f"{who}: negative player type {ptype}")
+    if not 0 <= ptype < 1000:
+        raise RcgError(f"{who}: player type {ptype} outside 0..999")
     state = _int(atoms[1], f"{who} state", 16)
+    if not 0 <= state < 2 ** 32:
+        raise RcgError(f"{who}: state {atoms[1][:12]!r} outside 32 bits")
     nums = _nums(atoms[2:], who)
     row = players[i]
     row[0:6] = nums[:6]
@@ -293,8 +295,8 @@ def _parse_player(item: list, players, counts, point, attention, seen: set) -> N
             attention[i] = (0 if vals[0] == "l" else 1, u)
         else:
             c = _ints(vals, f"{who} counter")
-            if min(c) < 0:
-                raise RcgError(f"{who}: negative command counter")
+            if min(c) < 0 or max(c) >= 2 ** 31:
+                raise RcgError(f"{who}: command counter outside 0..2^31")
             counts[i, :len(c)] = c
     if "v" not in have or "s" not in have:
         raise RcgError(f"{who}: needs the (v quality width) and (s stamina effort recovery ...) groups")
@@ -304,8 +306,8 @@ def _parse_show(tree: list, frame: int, stopped: int, mode: str, score) -> RcgFr
     if len(tree) < 3 or not isinstance(tree[1], str):
         raise RcgError("(show T ((b) ...) ((l 1) ...) ...) expected")
     cycle = _int(tree[1], "show time")
-    if cycle < 0:
-        raise RcgError(f"show time {cycle} is negative")
+    if not 0 <= cycle < 2 ** 31:
+        raise RcgError(f"show time {cycle} outside 0..2^31")
     ball = None
     players = np.full((22, len(PLAYER_FIELDS)), np.nan)
     counts = np.full((22, len(COUNT_FIELDS)), -1, np.int64)
@@ -373,7 +375,7 @@ def read_rcg(path, *, tolerant: bool = False, stats: dict | None = None) -> tupl
                 break
             try:
                 _header_line(header, line)
-            except (RcgError, ValueError, IndexError) as exc:
+            except (RcgError, ValueError, IndexError, OverflowError) as exc:
                 if not tolerant:
                     fh.close()
                     raise RcgError(f"{path}: line {lineno}: {exc}") from None
@@ -414,7 +416,7 @@ def read_rcg(path, *, tolerant: bool = False, stats: dict | None = None) -> tupl
                         _tree(line)
                     else:
                         raise RcgError(f"unknown line {line[:40]!r}")
-                except (RcgError, ValueError, IndexError) as exc:
+                except (RcgError, ValueError, IndexError, OverflowError) as exc:
                     if not tolerant:
                         raise RcgError(f"{path}: line {no}: {exc}") from None
                     stats["bad_lines"] += 1
@@ -557,8 +559,7 @@ def write_rcg(path, frames: Iterable, *, teams=("TeamA", "TeamB"), server_param:
     is gzip-compressed. A failure leaves an existing ``path`` untouched.
     """
     from ..core.params import rcssserver_server_param
-    from ..core.player_types import (PLAYER_TYPE_NAMES, PlayerParams, default_player_type,
-                                     generate_player_types)
+    from ..core.player_types import PLAYER_TYPE_NAMES, PlayerParams, default_player_type, generate_player_types
 
     sp_in = dict(server_param or {}) if not hasattr(server_param, "__dataclass_fields__") else server_param
     sp = rcssserver_server_param(sp_in)
