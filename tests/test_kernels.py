@@ -59,3 +59,35 @@ def test_tracker_kernel_matches_numpy(monkeypatch, association):
     np.testing.assert_array_equal(a.tracker.ident, b.tracker.ident)
     np.testing.assert_allclose(a.tracker.pos, b.tracker.pos, rtol=0, atol=1e-9)
     np.testing.assert_allclose(a.tracker.vel, b.tracker.vel, rtol=0, atol=1e-9)
+
+
+def test_see_kernel_takes_the_structs_or_plain_tuples():
+    """The compiled see accepts the NamedTuple structs themselves and their plain tuples alike."""
+    from ss2d_env.core.see_message import _movable_rules
+    from ss2d_env.core.sensor import ObserverArrays, SightingArrays, WorldArrays, half_cone_rad
+
+    rng = np.random.default_rng(3)
+    pos, vel = rng.uniform([-56, -38], [56, 38], (1, 23, 2)), rng.uniform(-1, 1, (1, 23, 2))
+    body, neck = rng.uniform(-np.pi, np.pi, (1, 23)), rng.uniform(-1.5, 1.5, (1, 23))
+    idx = np.array([2, 7, 15])
+    observers = ObserverArrays(idx, pos[0, idx], vel[0, idx], body[0, idx], neck[0, idx],
+                               half_cone_rad(np.array([0, 1, 2])), pos[0, idx])
+    world = WorldArrays(pos, vel, body, neck)
+    rules = kernels.MovableRules(*_movable_rules(ServerParams())[False])
+    draws = kernels.SeeDraws(np.zeros((1, 1)), rng.random((2, 3, 23)))
+    a, b = SightingArrays.empty((3, 23)), SightingArrays.empty((3, 23))
+    kernels.see_movables(observers, world, rules, draws, a)
+    kernels.see_movables(tuple(observers), tuple(world), tuple(rules), tuple(draws), tuple(b))
+    assert (a.kind != 0).any()
+    for name, x, y in zip(SightingArrays._fields, a, b):
+        np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+def test_tracker_attributes_are_its_state():
+    from ss2d_env.core.tracker import COUNT_MAX, Tracker
+
+    t = Tracker(ServerParams(), np.array([1, 5]))
+    assert t.pos is t.state.pos and t.counts is t.state.counts and t.ident is t.state.ident
+    assert (t.counts == COUNT_MAX).all() and not t.known().any()
+    t.pos = np.ones_like(t.pos)  # assigning an attribute replaces that field of the state
+    assert t.state.pos is t.pos and (t.state.pos == 1.0).all()

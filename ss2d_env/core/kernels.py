@@ -5,16 +5,31 @@ They compute exactly what the numpy reference in :mod:`sensor` and :mod:`tracker
 ``atan2`` called directly, so tokens are bit-identical to the numpy path and to rcssserver
 (tested on the recordings and on random states). Set ``SS2D_KERNELS=numpy`` to use the numpy
 reference instead; without numba installed the numpy path is used automatically.
+
+The kernels take small structs of arrays (``typing.NamedTuple``):
+:class:`~.sensor.ObserverArrays`, :class:`~.sensor.WorldArrays`, :class:`MovableRules`,
+:class:`SeeDraws` and :class:`~.sensor.SightingArrays` for the see; :class:`TrackedObservers`,
+:class:`TrackerState` and :class:`TrackRules` for the tracker. Everything is in the global
+rcssserver frame (metres, radians; token values in degrees as printed).
+
+Dispatch cost: numba types a namedtuple argument in Python (~0.1 us per field, ~3 us per call
+here) but a plain tuple in C. The hot path therefore passes ``tuple(struct)`` and each kernel
+rebuilds the struct from it (``ObserverArrays(*observers)``, free once compiled); the structs
+themselves are accepted too.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["AVAILABLE", "see_movables", "track_update", "overlaps"]
+from .sensor import ObserverArrays, SightingArrays, WorldArrays
+
+__all__ = ["AVAILABLE", "MovableRules", "SeeDraws", "TrackerState", "TrackRules", "TrackedObservers",
+           "see_movables", "track_update", "overlaps"]
 
 try:  # pragma: no cover - exercised by whichever path is installed
     if os.environ.get("SS2D_KERNELS", "").lower() == "numpy":
@@ -61,15 +76,70 @@ def _omission(dist, far, too):
     return min(max(p, 0.0), 1.0)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, neck, shared, focus_pos, use_focus,
-                 gauss_z, gauss_rates, use_gauss, u, qstep, max_len, vis_dist, ident_far, ident_too,
-                 team_far, team_too, ball_chg_far, ball_chg_too, kind, dist, direction, dist_chg, dir_chg,
-                 ident, chg, body_dir, head_dir, team):
-    """See the 23 movables from K observers, filling the (K, 23) outputs.
+class MovableRules(NamedTuple):
+    """The sensor's rules for the 23 movables (ball, left_1..11, right_1..11), per ServerParams.
 
-    The world is ``pos[wi]`` (W, 23, 2) with wi = 0 if ``shared`` else the observer's row.
+    ``qstep``: log-space quantisation step (``quantize_step``). ``max_length``: (23,) max
+    observation length [m] (ball, players). ``visible_distance``: radius [m] of the anonymous
+    close sightings. ``ident_far``/``ident_too_far``: (23,) [m] where the unum starts to be /
+    is always dropped (inf for the ball); ``team_far``/``team_too_far``: (23,) [m] the same for
+    the team name; ``ball_chg_far``/``ball_chg_too_far`` [m]: the same for the ball's changes.
+    ``noise_rates``: (2,) (dist_noise_rate, focus_dist_noise_rate) of v19 gaussian_see, used
+    where ``gaussian``.
     """
+
+    qstep: float
+    max_length: np.ndarray
+    visible_distance: float
+    ident_far: np.ndarray
+    ident_too_far: np.ndarray
+    team_far: np.ndarray
+    team_too_far: np.ndarray
+    ball_chg_far: float
+    ball_chg_too_far: float
+    noise_rates: np.ndarray
+    gaussian: bool
+
+
+class SeeDraws(NamedTuple):
+    """The pre-drawn random numbers of one see of K observers, drawn as the numpy reference draws.
+
+    ``normal``: (K, 23) standard normals of gaussian_see (any shape when not gaussian);
+    ``uniform``: (2, K, 23) in [0, 1): [0] unum omission, [1] team name (players) or the
+    ball's changes.
+    """
+
+    normal: np.ndarray
+    uniform: np.ndarray
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def see_movables(observers, world, rules, draws, out):
+    """See the 23 movables from K observers, filling the (K, 23) arrays of ``out``.
+
+    Args:
+        observers: :class:`~.sensor.ObserverArrays` (K observers).
+        world: :class:`~.sensor.WorldArrays` with (W, 23, 2) ``pos``/``vel`` and (W, 23)
+            ``body``/``neck``; W = 1 is one world shared by all observers, otherwise observer
+            k sees world k.
+        rules: :class:`MovableRules`; draws: :class:`SeeDraws`.
+        out: :class:`~.sensor.SightingArrays` of shape (K, 23), overwritten.
+
+    Each may be the struct or a plain tuple of its fields (faster dispatch).
+    """
+    observers, world = ObserverArrays(*observers), WorldArrays(*world)
+    rules, draws, out = MovableRules(*rules), SeeDraws(*draws), SightingArrays(*out)
+    o_pos, o_vel, o_body, o_neck = observers.pos, observers.vel, observers.body, observers.neck
+    half, obs_idx, focus_pos = observers.half_cone, observers.index, observers.focus_pos
+    pos, vel, body, neck = world.pos, world.vel, world.body, world.neck
+    shared = pos.shape[0] == 1
+    max_len, vis_dist, qstep = rules.max_length, rules.visible_distance, rules.qstep
+    ident_far, ident_too, team_far, team_too = rules.ident_far, rules.ident_too_far, rules.team_far, rules.team_too_far
+    ball_chg_far, ball_chg_too = rules.ball_chg_far, rules.ball_chg_too_far
+    use_gauss, gauss_rates = rules.gaussian, rules.noise_rates
+    gauss_z, u = draws.normal, draws.uniform
+    kind, dist, direction, dist_chg, dir_chg = out.kind, out.dist, out.dir, out.dist_chg, out.dir_chg
+    ident, chg, body_dir, head_dir, team = out.ident, out.chg, out.body_dir, out.head_dir, out.team
     k_n = o_pos.shape[0]
     m_n = pos.shape[1]
     for k in range(k_n):
@@ -99,12 +169,10 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                 dist[k, j] = _NAN
                 direction[k, j] = _NAN
                 continue
-            if use_focus:
-                fx = pos[wi, j, 0] - focus_pos[k, 0]
-                fy = pos[wi, j, 1] - focus_pos[k, 1]
-                f = math.sqrt(fx * fx + fy * fy)
-            else:
-                f = d
+            # the default focus is the observer's own position: f == d bit for bit
+            fx = pos[wi, j, 0] - focus_pos[k, 0]
+            fy = pos[wi, j, 1] - focus_pos[k, 1]
+            f = math.sqrt(fx * fx + fy * fy)
             if use_gauss:
                 sigma = d * gauss_rates[0] + f * gauss_rates[1]
                 noisy = max(0.0, d + sigma * gauss_z[k, j])
@@ -157,6 +225,52 @@ def see_movables(o_pos, o_vel, o_body, o_neck, half, obs_idx, pos, vel, body, ne
                 head_dir[k, j] = np.rint(hd * _RAD2DEG)
 
 
+class TrackerState(NamedTuple):
+    """The slot arrays of K tracker rows x 23 slots (ball, left_1..11, right_1..11), global frame.
+
+    ``pos`` (K, 23, 2) last seen position [m]; ``vel`` (K, 23, 2) velocity [m/cycle];
+    ``body`` (K, 23) body angle [rad]; ``dist_error`` (K, 23) half-width of the seen distance's
+    interval [m]; ``counts`` (4, K, 23) int32 pos_count, seen_pos_count, vel_count, body_count
+    [cycles, capped at ``TrackRules.count_max`` = tracker.COUNT_MAX]; ``seen`` (K, 23) bool seen in this cycle's see; ``ident``
+    (K, 23) bool the last sighting showed the unum.
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    body: np.ndarray
+    dist_error: np.ndarray
+    counts: np.ndarray
+    seen: np.ndarray
+    ident: np.ndarray
+
+
+class TrackRules(NamedTuple):
+    """Constants of the association: ``qstep`` (quantize_step of the seen distances),
+    ``gate_speed`` [m/cycle] (player_speed_max * (1 + player_rand)), ``team`` (23,) int64 side
+    of each slot (-1 ball, 0 left, 1 right), ``count_max`` (tracker.COUNT_MAX: the never-seen count), ``sequential``
+    (librcsc's message order; else the 'global' association).
+    """
+
+    qstep: float
+    gate_speed: float
+    team: np.ndarray
+    count_max: int
+    sequential: bool
+
+
+class TrackedObservers(NamedTuple):
+    """The K observers of a see as their trackers know them: tracker ``rows`` (K,) int64, object
+    ``index`` (K,) int64, believed ``pos`` (K, 2) [m] and ``vel`` (K, 2) [m/cycle] and head
+    direction ``face`` (K,) [rad] (body + neck), global frame.
+    """
+
+    rows: np.ndarray
+    index: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    face: np.ndarray
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def _unquantize(seen, q):
     lo_arg = seen - 0.05
@@ -169,14 +283,32 @@ def _unquantize(seen, q):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_in, chg_in, body_dir,
-                 team_in, self_pos, self_vel, face, qstep, gate_speed, team, t_pos, t_vel, t_body, t_err, counts,
-                 t_seen, t_ident, slot_out, sequential):
+def track_update(observers, sightings, state, rules, slot_out):
     """Fold one see of K observers into their tracker rows.
 
-    ``sequential``: librcsc's order (message order, nearest free slot in the gate, else the
-    first never-seen slot); otherwise the 'global' nearest-pairs-first rounds.
+    Args:
+        observers: :class:`TrackedObservers`: tracker ``rows`` (K,), object ``index``
+            (K,), the believed ``pos`` (K, 2) [m] and ``vel`` (K, 2) [m/cycle] used to globalise
+            and ``face`` (K,) head direction [rad], global frame.
+        sightings: :class:`~.sensor.SightingArrays` (K, 23) of the see.
+        state: :class:`TrackerState`, the slot arrays, updated in place.
+        rules: :class:`TrackRules`; ``rules.sequential``: librcsc's order (message
+            order, nearest free slot in the gate, else the first never-seen slot); otherwise
+            the 'global' nearest-pairs-first rounds.
+        slot_out: (K, 23) int64, the slot each sighting went to (-1: none), overwritten.
+
+    Each struct may be passed as a plain tuple of its fields (faster dispatch).
     """
+    observers, sightings = TrackedObservers(*observers), SightingArrays(*sightings)
+    state, rules = TrackerState(*state), TrackRules(*rules)
+    rows, obs_idx, self_pos, self_vel, face = observers.rows, observers.index, observers.pos, observers.vel, observers.face
+    kind, dist, direction, dist_chg, dir_chg = (sightings.kind, sightings.dist, sightings.dir, sightings.dist_chg,
+                                                sightings.dir_chg)
+    ident_in, chg_in, body_dir, team_in = sightings.ident, sightings.chg, sightings.body_dir, sightings.team
+    t_pos, t_vel, t_body, t_err, counts, t_seen, t_ident = (state.pos, state.vel, state.body, state.dist_error,
+                                                            state.counts, state.seen, state.ident)
+    qstep, gate_speed, team, count_max, sequential = (rules.qstep, rules.gate_speed, rules.team, rules.count_max,
+                                                      rules.sequential)
     k_n, m_n = kind.shape
     gx = np.zeros((k_n, m_n))
     gy = np.zeros((k_n, m_n))
@@ -229,7 +361,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                     ddx = t_pos[row, s, 0] - gx[k, j]
                     ddy = t_pos[row, s, 1] - gy[k, j]
                     dd = math.hypot(ddx, ddy)
-                    if dd <= gate and pc < 1000:
+                    if dd <= gate and pc < count_max:
                         cost[p, s] = dd
         pending = np.ones(n_anon, dtype=np.bool_)
         if sequential:
@@ -242,7 +374,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
                         bc, bs = c, s
                 if bs < 0:  # nothing remembered in the gate: the first never-seen slot it may take
                     for s in range(m_n):
-                        if base[p, s] and not taken[k, s] and counts[0, rows[k], s] >= 1000:
+                        if base[p, s] and not taken[k, s] and counts[0, rows[k], s] >= count_max:
                             bs = s
                             break
                 if bs >= 0:
@@ -297,7 +429,7 @@ def track_update(rows, obs_idx, kind, dist, direction, dist_chg, dir_chg, ident_
             row = rows[k]
             bs = -1
             for s in range(m_n):
-                if base[p, s] and not taken[k, s] and counts[0, row, s] >= 1000:
+                if base[p, s] and not taken[k, s] and counts[0, row, s] >= count_max:
                     bs = s
                     break
             if bs >= 0:

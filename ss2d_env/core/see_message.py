@@ -20,7 +20,11 @@ from .sensor import (
     SEEN,
     Landmarks,
     LineSightings,
+    ObserverArrays,
+    SeeRules,
+    SightingArrays,
     Sightings,
+    WorldArrays,
     default_landmarks,
     half_cone_rad,
     see_lines,
@@ -96,40 +100,29 @@ def see_full(
         o_pos, o_vel = pos[rows, idx], vel[rows, idx]
         o_body, o_neck = body[rows, idx], neck[rows, idx]
     half = half_cone_rad(view_width, params)
-    focus_pos = None
+    focus_pos = o_pos  # the default focus: the observer itself
     if focus_dist is not None and np.any(np.asarray(focus_dist) != 0.0):
         fd = np.asarray(focus_dist, dtype=np.float64)
         fa = o_body + o_neck + np.asarray(focus_dir, dtype=np.float64)
         focus_pos = o_pos + fd[:, None] * np.stack([np.cos(fa), np.sin(fa)], axis=1)
-    lm = landmarks or default_landmarks()
-    common = dict(rng=rng, focus_pos=focus_pos, visible_distance=params.visible_distance)
+    observers = ObserverArrays(idx, o_pos, o_vel, o_body, o_neck, half, focus_pos)
+    gaussian = bool(gaussian)
     if with_landmarks:
-        s_land = see_objects(
-            o_pos, o_vel, o_body, o_neck, half, lm.pos, None, qstep=params.quantize_step_l,
-            max_length=params.flag_max_observation_length,
-            ident_far=(np.inf, np.inf),
-            chg_far=(params.flag_chg_far_length, params.flag_chg_too_far_length),
-            gaussian=(params.land_dist_noise_rate, params.land_focus_dist_noise_rate) if gaussian else None,
-            **common,
-        )
+        lm = landmarks or default_landmarks()
+        s_land = see_objects(observers, WorldArrays(lm.pos), _landmark_rules(params)[gaussian], rng)
     else:
         s_land = None
-    gauss_m = (params.dist_noise_rate, params.focus_dist_noise_rate) if gaussian else None
     # ball and players in one call: the ball always shows its "identity", its changes follow
     # ball_vel_far/too_far; a player's unum, changes and body/head follow unum_far/too_far
     if kernels.AVAILABLE:
-        s_all = _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx, pos, vel,
-                                       body, neck, focus_pos, gaussian)
+        world = WorldArrays(pos[None], vel[None], body[None], neck[None]) if pos.ndim == 2 else \
+            WorldArrays(pos, vel, body, neck)
+        s_all = _see_movables_compiled(params, rng, observers, world, gaussian)
     else:
         exclude = np.zeros((k, N_OBJECTS), dtype=bool)
         exclude[rows, idx] = True
-        s_all = see_objects(
-            o_pos, o_vel, o_body, o_neck, half, pos, vel,
-            qstep=params.quantize_step, max_length=_max_lengths(params),
-            ident_far=_ident_lengths(params), chg_far=_ball_chg_lengths(params),
-            chg_follows_ident=_CHG_FOLLOWS, team_far=_team_lengths(params), gaussian=gauss_m,
-            obj_body=body, obj_neck=neck, exclude=exclude, **common,
-        )
+        s_all = see_objects(observers, WorldArrays(pos, vel, body, neck), _movable_see_rules(params)[gaussian], rng,
+                            exclude=exclude)
         s_all.body_dir[:, 0] = np.nan
         s_all.head_dir[:, 0] = np.nan
     lines = see_lines(o_pos, o_body, o_neck, params) if with_landmarks else None
@@ -178,35 +171,51 @@ def _ident_lengths(p: ServerParams):
     return far, too
 
 
-def _ball_chg_lengths(p: ServerParams):
-    return p.ball_vel_far_length, p.ball_vel_too_far_length
+@_per_params
+def _landmark_rules(p: ServerParams) -> dict[bool, SeeRules]:
+    """The numpy reference's rules for the 55 landmarks, without / with gaussian_see."""
+    plain = SeeRules(p.quantize_step_l, p.flag_max_observation_length, p.visible_distance, (np.inf, np.inf),
+                     chg_far=(p.flag_chg_far_length, p.flag_chg_too_far_length))
+    return {False: plain, True: plain._replace(gaussian=(p.land_dist_noise_rate, p.land_focus_dist_noise_rate))}
 
 
-def _see_movables_compiled(params, rng, o_pos, o_vel, o_body, o_neck, half, idx, pos, vel, body, neck,
-                           focus_pos, gaussian) -> Sightings:
-    """The numba kernel for ball + players; the same random draws in the same order as numpy."""
-    k = len(idx)
-    shape = (k, N_OBJECTS)
-    shared = pos.ndim == 2  # one world for all observers
-    if shared:
-        pos, vel, body, neck = pos[None], vel[None], body[None], neck[None]
-    z = rng.standard_normal(shape) if gaussian else np.zeros((1, 1))
-    u = rng.random((2,) + shape)
-    out = Sightings(np.empty(shape, np.int8), np.empty(shape), np.empty(shape), np.empty(shape),
-                    np.empty(shape), np.empty(shape, bool), np.empty(shape, bool), np.empty(shape),
-                    np.empty(shape), np.empty(shape, bool))
-    far, too = _ident_lengths(params)
-    tfar, ttoo = _team_lengths(params)
-    rates = np.array([params.dist_noise_rate, params.focus_dist_noise_rate])
-    use_focus = focus_pos is not None
-    fpos = focus_pos if use_focus else np.zeros((1, 2))
-    kernels.see_movables(
-        np.ascontiguousarray(o_pos), np.ascontiguousarray(o_vel), o_body, o_neck, np.asarray(half, np.float64),
-        idx, pos, vel, body, neck, shared, fpos, use_focus, z, rates, bool(gaussian), u, params.quantize_step,
-        _max_lengths(params), params.visible_distance, far, too, tfar, ttoo, params.ball_vel_far_length,
-        params.ball_vel_too_far_length, out.kind, out.dist, out.dir, out.dist_chg, out.dir_chg, out.ident,
-        out.chg, out.body_dir, out.head_dir, out.team)
-    return out
+@_per_params
+def _movable_see_rules(p: ServerParams) -> dict[bool, SeeRules]:
+    """The numpy reference's rules for the 23 movables, without / with gaussian_see."""
+    plain = SeeRules(p.quantize_step, _max_lengths(p), p.visible_distance, _ident_lengths(p),
+                     chg_far=(p.ball_vel_far_length, p.ball_vel_too_far_length), chg_follows_ident=_CHG_FOLLOWS,
+                     team_far=_team_lengths(p))
+    return {False: plain, True: plain._replace(gaussian=(p.dist_noise_rate, p.focus_dist_noise_rate))}
+
+
+@_per_params
+def _movable_rules(p: ServerParams) -> dict[bool, tuple]:
+    """The compiled kernel's rules for the 23 movables, without / with gaussian_see."""
+    far, too = _ident_lengths(p)
+    tfar, ttoo = _team_lengths(p)
+    plain = kernels.MovableRules(p.quantize_step, _max_lengths(p), p.visible_distance, far, too, tfar, ttoo,
+                                 p.ball_vel_far_length, p.ball_vel_too_far_length,
+                                 np.array([p.dist_noise_rate, p.focus_dist_noise_rate]), False)
+    # plain tuples: numba types them in C (see kernels' docstring)
+    return {False: tuple(plain), True: tuple(plain._replace(gaussian=True))}
+
+
+_NO_NORMALS = np.zeros((1, 1))
+
+
+def _see_movables_compiled(params: ServerParams, rng: np.random.Generator, observers: ObserverArrays,
+                           world: WorldArrays, gaussian: bool) -> Sightings:
+    """The numba kernel for ball + players; the same random draws in the same order as numpy.
+
+    ``world``: (W, 23, ...) arrays, W = 1 for one world shared by all observers.
+    """
+    shape = (len(observers.index), N_OBJECTS)
+    z = rng.standard_normal(shape) if gaussian else _NO_NORMALS
+    draws = (z, rng.random((2,) + shape))  # SeeDraws(normal, uniform)
+    out = SightingArrays.empty(shape)
+    # the structs as plain tuples: the fast numba dispatch (see kernels' docstring)
+    kernels.see_movables(tuple(observers), tuple(world), _movable_rules(params)[gaussian], draws, tuple(out))
+    return Sightings(*out)
 
 
 def _slice(s: Sightings, sl: slice) -> Sightings:

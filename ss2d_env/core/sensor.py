@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,15 +29,19 @@ from .params import ServerParams
 __all__ = [
     "VIEW_WIDTHS", "VIEW_CONE_DEG", "SEE_PERIOD", "NARROW", "NORMAL", "WIDE",
     "ABSENT", "SEEN", "CLOSE", "Landmarks", "default_landmarks", "Sightings", "LineSightings",
+    "ObserverArrays", "WorldArrays", "SeeRules", "SightingArrays", "VIEW_CONE_FACTOR", "LINE_NAMES", "LINE_NORMAL_RAD",
     "half_cone_rad", "wrap_rad", "advance_see_counter", "quantize", "see_objects", "see_lines", "observed_distance",
     "omission_probability",
 ]
 
 NARROW, NORMAL, WIDE = 0, 1, 2
 VIEW_WIDTHS = ("narrow", "normal", "wide")
-VIEW_CONE_DEG = (60.0, 120.0, 180.0)  # full cone in synch-see mode (visible_angle 90 x 2/3, 4/3, 2)
+# full view cone = visible_angle x factor in synch-see mode (the one definition of the cone table)
+VIEW_CONE_FACTOR = (2.0 / 3.0, 4.0 / 3.0, 2.0)
+VIEW_CONE_DEG = tuple(ServerParams.visible_angle * f for f in VIEW_CONE_FACTOR)  # (60, 120, 180) [deg]
 SEE_PERIOD = (1, 2, 3)  # a see every N cycles
-_CONE_FACTOR = (2.0 / 3.0, 4.0 / 3.0, 2.0)
+_CONE_FACTOR = np.array(VIEW_CONE_FACTOR)
+_SEE_PERIOD = np.array(SEE_PERIOD)
 
 ABSENT, SEEN, CLOSE = 0, 1, 2  # Sightings.kind values; CLOSE = anonymous (B)/(P)/(F)/(G)
 
@@ -63,8 +68,7 @@ def rad2deg(rad):
 def half_cone_rad(view_width, params: ServerParams | None = None):
     """Half of the view cone [rad] for view-width index/indices (0 narrow, 1 normal, 2 wide)."""
     base = deg2rad((params or _DEFAULT_PARAMS).visible_angle)
-    factor = np.asarray(_CONE_FACTOR)[np.asarray(view_width, dtype=np.int64)]
-    return base * factor * 0.5
+    return base * _CONE_FACTOR[np.asarray(view_width, dtype=np.int64)] * 0.5
 
 
 def advance_see_counter(counter: np.ndarray, view_width: np.ndarray) -> np.ndarray:
@@ -74,7 +78,7 @@ def advance_see_counter(counter: np.ndarray, view_width: np.ndarray) -> np.ndarr
     in force now) sends a see and resets it to 0. A width change never resets the counter.
     """
     counter += 1
-    due = counter >= np.asarray(SEE_PERIOD)[view_width]
+    due = counter >= _SEE_PERIOD[view_width]
     counter[due] = 0
     return due
 
@@ -170,6 +174,107 @@ class Sightings:
     head_dir: np.ndarray | None = None
     team: np.ndarray | None = None  # (K, M) bool: the team name is shown (players)
 
+    def arrays(self) -> SightingArrays:
+        """The same arrays as a :class:`SightingArrays` (what the compiled kernels take).
+
+        A missing ``team`` reads as "shown" everywhere; a missing ``body_dir``/``head_dir`` as NaN.
+        """
+        shape = self.kind.shape
+        team = self.team if self.team is not None else np.ones(shape, dtype=bool)
+        body_dir = self.body_dir if self.body_dir is not None else np.full(shape, np.nan)
+        head_dir = self.head_dir if self.head_dir is not None else np.full(shape, np.nan)
+        return SightingArrays(self.kind, self.dist, self.dir, self.dist_chg, self.dir_chg, self.ident, self.chg,
+                              body_dir, head_dir, team)
+
+
+class SightingArrays(NamedTuple):
+    """:class:`Sightings` as a struct of (K, M) arrays, every field set (numba takes it as is).
+
+    ``kind`` int8 (ABSENT / SEEN / CLOSE); ``dist`` [m]; ``dir`` [deg, relative to the head];
+    ``dist_chg`` [m/cycle]; ``dir_chg`` [deg/cycle]; ``ident``, ``chg``, ``team`` bool (unum,
+    changes, team name shown); ``body_dir``/``head_dir`` [deg, relative to the observer's head].
+    Values not shown are NaN.
+    """
+
+    kind: np.ndarray
+    dist: np.ndarray
+    dir: np.ndarray
+    dist_chg: np.ndarray
+    dir_chg: np.ndarray
+    ident: np.ndarray
+    chg: np.ndarray
+    body_dir: np.ndarray
+    head_dir: np.ndarray
+    team: np.ndarray
+
+    @classmethod
+    def empty(cls, shape: tuple[int, int]) -> SightingArrays:
+        """Uninitialised outputs of the given (K, M) shape, for a kernel to fill."""
+        e = np.empty
+        return cls(e(shape, np.int8), e(shape), e(shape), e(shape), e(shape), e(shape, np.bool_),
+                   e(shape, np.bool_), e(shape), e(shape), e(shape, np.bool_))
+
+
+class ObserverArrays(NamedTuple):
+    """The K observers of one see, global rcssserver frame (float64 arrays unless noted).
+
+    ``index``: (K,) int64 object index of each observer (1..22; the ball is 0).
+    ``pos``: (K, 2) position [m]; ``vel``: (K, 2) velocity [m/cycle].
+    ``body``: (K,) body angle [rad], global; ``neck``: (K,) neck angle [rad], relative to the body.
+    ``half_cone``: (K,) half of the view cone [rad] (:func:`half_cone_rad`).
+    ``focus_pos``: (K, 2) focus point [m]; ``pos`` itself (the same object) for the default focus.
+    """
+
+    index: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    body: np.ndarray
+    neck: np.ndarray
+    half_cone: np.ndarray
+    focus_pos: np.ndarray
+
+
+class WorldArrays(NamedTuple):
+    """True state of the M objects being seen, global rcssserver frame.
+
+    One world for all observers (``pos`` (M, 2) or (1, M, 2), the others alike) or one per
+    observer ((K, M, 2) / (K, M)). ``pos`` [m]; ``vel`` [m/cycle], None for landmarks (at rest);
+    ``body`` [rad, global] and ``neck`` [rad, relative to the body], None where the objects
+    have no body/head tokens (landmarks; the compiled kernel needs all four).
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray | None = None
+    body: np.ndarray | None = None
+    neck: np.ndarray | None = None
+
+
+class SeeRules(NamedTuple):
+    """The sensor's rules for one class of objects (numpy reference, :func:`see_objects`).
+
+    ``qstep``: log-space quantisation step (``quantize_step`` or ``quantize_step_l``).
+    ``max_length``: max observation length [m], scalar or (M,); ``visible_distance``: radius [m]
+    of the anonymous (close) sightings.
+    ``ident_far``: (far, too_far) lengths [m] for dropping the identity (unum); scalars or (M,).
+    ``chg_far``: (far, too_far) [m] for dropping dist_chg/dir_chg of objects whose changes do not
+    follow their identity (ball, landmarks); None = changes always follow the identity.
+    ``chg_follows_ident``: bool or (M,) bool, which objects' changes go with the identity
+    (players); None: all when ``chg_far`` is None, none otherwise.
+    ``team_far``: (far, too_far) [m] for dropping the team name (and with it everything but
+    distance and direction), scalars or (M,); None = always shown. Drawn from the second
+    uniform of each element, which objects whose changes follow the identity do not otherwise use.
+    ``gaussian``: (dist_noise_rate, focus_dist_noise_rate) for v19 gaussian_see, else None.
+    """
+
+    qstep: float
+    max_length: float | np.ndarray
+    visible_distance: float
+    ident_far: tuple
+    chg_far: tuple | None = None
+    chg_follows_ident: bool | np.ndarray | None = None
+    team_far: tuple | None = None
+    gaussian: tuple[float, float] | None = None
+
 
 def _wrap_fast(a: np.ndarray) -> np.ndarray:
     """``wrap_rad`` for arrays, in place where possible (same values, fewer temporaries)."""
@@ -178,57 +283,22 @@ def _wrap_fast(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def see_objects(
-    obs_pos: np.ndarray,
-    obs_vel: np.ndarray,
-    body: np.ndarray,
-    neck: np.ndarray,
-    half_cone: np.ndarray,
-    obj_pos: np.ndarray,
-    obj_vel: np.ndarray | None,
-    *,
-    qstep: float,
-    max_length: float,
-    visible_distance: float,
-    ident_far: tuple,
-    chg_far: tuple | None,
-    rng: np.random.Generator,
-    chg_follows_ident=None,
-    team_far: tuple | None = None,
-    focus_pos: np.ndarray | None = None,
-    gaussian: tuple[float, float] | None = None,
-    obj_body: np.ndarray | None = None,
-    obj_neck: np.ndarray | None = None,
-    exclude: np.ndarray | None = None,
-) -> Sightings:
-    """See M point objects from K observers (SENSOR_NOTES 2.2-2.6).
+def see_objects(observers: ObserverArrays, world: WorldArrays, rules: SeeRules, rng: np.random.Generator, *,
+                exclude: np.ndarray | None = None) -> Sightings:
+    """See M point objects from K observers (SENSOR_NOTES 2.2-2.6), the numpy reference.
 
     Args:
-        obs_pos, obs_vel: (K, 2) observer position [m] and velocity [m/cycle], global frame.
-        body, neck: (K,) body angle (global) and neck angle (relative to body) [rad].
-        half_cone: (K,) half view cone [rad].
-        obj_pos, obj_vel: (M, 2) or (K, M, 2) object positions / velocities; ``obj_vel`` None
-            means landmarks (zero velocity).
-        qstep: log-space quantisation step (``quantize_step`` or ``quantize_step_l``).
-        max_length: max observation length [m]; visible_distance: anonymous radius [m].
-        ident_far: (far, too_far) lengths [m] for dropping the identity (unum); scalars or (M,).
-        chg_far: (far, too_far) [m] for dropping dist_chg/dir_chg of objects whose changes do not
-            follow their identity (ball, landmarks); None = changes always follow identity.
-        chg_follows_ident: bool or (M,) bool, which objects' changes go with the identity
-            (players); default: all when ``chg_far`` is None, none otherwise.
-        team_far: (far, too_far) [m] for dropping the team name (and with it everything but
-            distance and direction), scalars or (M,); None = always shown. Drawn from the
-            second uniform of each element, which objects whose changes follow the identity
-            do not otherwise use.
-        rng: draws for the omissions and the gaussian noise.
-        focus_pos: (K, 2) focus point [m]; None = the observer (default focus).
-        gaussian: (dist_noise_rate, focus_dist_noise_rate) for v19 gaussian_see, else None.
-        obj_body, obj_neck: (M,) or (K, M) [rad] for body_dir/head_dir tokens (players).
+        observers: the K observers (``index`` is not used: see ``exclude``).
+        world: the M objects' true state; ``vel`` None = landmarks (zero velocity); ``body``
+            (and ``neck``, default 0) give the body_dir/head_dir tokens (players).
+        rules: the sensor's rules for these objects (:class:`SeeRules`).
+        rng: draws for the omissions and the gaussian noise, in this order: standard normals
+            (K, M) if gaussian, then uniforms (2, K, M).
         exclude: (K, M) bool, objects never reported (the observer itself).
     """
-    obs_pos = np.asarray(obs_pos, dtype=np.float64)
+    obs_pos = np.asarray(observers.pos, dtype=np.float64)
     k = obs_pos.shape[0]
-    obj_pos = np.asarray(obj_pos, dtype=np.float64)
+    obj_pos = np.asarray(world.pos, dtype=np.float64)
     m = obj_pos.shape[-2]
     shape = (k, m)
     ox, oy = obs_pos[:, 0:1], obs_pos[:, 1:2]
@@ -238,14 +308,14 @@ def see_objects(
         dx = np.broadcast_to(dx, shape).copy()
         dy = np.broadcast_to(dy, shape).copy()
     d = np.sqrt(dx * dx + dy * dy)
-    body_c = np.asarray(body, dtype=np.float64)[:, None]
-    neck_c = np.asarray(neck, dtype=np.float64)[:, None]
+    body_c = np.asarray(observers.body, dtype=np.float64)[:, None]
+    neck_c = np.asarray(observers.neck, dtype=np.float64)[:, None]
     a = np.arctan2(dy, dx)
     a -= body_c
     a = _wrap_fast(a)
     a -= neck_c
     a = _wrap_fast(a)
-    half = np.asarray(half_cone, dtype=np.float64)[:, None]
+    half = np.asarray(observers.half_cone, dtype=np.float64)[:, None]
     # glibc atan2 where the token or the cone test sits on a boundary
     deg = a * _RAD2DEG
     frac = deg - np.floor(deg)
@@ -256,24 +326,25 @@ def see_objects(
         nb = np.broadcast_to(neck_c, shape)
         a[idx] = _exact_direction(dx, dy, bb, nb, idx)
         deg = a * _RAD2DEG
-    in_cone = (np.abs(a) < half) & (d < max_length)
-    close = ~in_cone & (d <= visible_distance)
+    in_cone = (np.abs(a) < half) & (d < rules.max_length)
+    close = ~in_cone & (d <= rules.visible_distance)
     kind = (in_cone * SEEN + close * CLOSE).astype(np.int8)
     if exclude is not None:
         kind[exclude] = ABSENT
     visible = kind != ABSENT
     seen = kind == SEEN
 
-    if focus_pos is None:
-        f = d
+    if observers.focus_pos is observers.pos:
+        f = d  # the default focus: the observer itself (the same value, bit for bit)
     else:
-        focus_pos = np.asarray(focus_pos, dtype=np.float64)
+        focus_pos = np.asarray(observers.focus_pos, dtype=np.float64)
         fx = obj_pos[..., 0] - focus_pos[:, 0:1]
         fy = obj_pos[..., 1] - focus_pos[:, 1:2]
         f = np.broadcast_to(np.sqrt(fx * fx + fy * fy), shape)
 
+    gaussian = rules.gaussian
     if gaussian is None:
-        dist = quantize(observed_distance(d, f, qstep), 0.1)
+        dist = quantize(observed_distance(d, f, rules.qstep), 0.1)
     else:
         sigma = d * gaussian[0] + f * gaussian[1]
         noisy = np.maximum(0.0, d + sigma * rng.standard_normal(shape))
@@ -284,26 +355,26 @@ def see_objects(
 
     # identity and changes (random omissions on the reported distance)
     u = rng.random((2, k, m))
-    ident = seen & ~(u[0] < omission_probability(dist, *ident_far))
+    ident = seen & ~(u[0] < omission_probability(dist, *rules.ident_far))
     team = None
-    if team_far is not None:
-        team = seen & ~(u[1] < omission_probability(dist, *team_far))
+    if rules.team_far is not None:
+        team = seen & ~(u[1] < omission_probability(dist, *rules.team_far))
         ident &= team
-    if chg_far is None:
+    if rules.chg_far is None:
         chg = ident.copy()
     else:
-        follows = False if chg_follows_ident is None else np.asarray(chg_follows_ident)
-        chg_own = seen & ~(u[1] < omission_probability(dist, *chg_far))
+        follows = False if rules.chg_follows_ident is None else np.asarray(rules.chg_follows_ident)
+        chg_own = seen & ~(u[1] < omission_probability(dist, *rules.chg_far))
         chg = np.where(follows, ident, chg_own)
 
-    obs_vel = np.asarray(obs_vel, dtype=np.float64)
-    if obj_vel is None:
+    obs_vel = np.asarray(observers.vel, dtype=np.float64)
+    if world.vel is None:
         # 0.0 - v (not -v): a landmark's relative velocity of a still observer is +0, and the
         # sign of zero shows in the printed tokens
         vrx = 0.0 - obs_vel[:, 0:1]
         vry = 0.0 - obs_vel[:, 1:2]
     else:
-        obj_vel = np.asarray(obj_vel, dtype=np.float64)
+        obj_vel = np.asarray(world.vel, dtype=np.float64)
         vrx = obj_vel[..., 0] - obs_vel[:, 0:1]
         vry = obj_vel[..., 1] - obs_vel[:, 1:2]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -326,8 +397,9 @@ def see_objects(
     dir_chg[nchg] = np.nan
 
     out = Sightings(kind, dist, direction, dist_chg, dir_chg, ident, chg, team=team)
-    if obj_body is not None:
-        on = 0.0 if obj_neck is None else obj_neck
+    if world.body is not None:
+        obj_body = world.body
+        on = 0.0 if world.neck is None else world.neck
         bdir = obj_body - body_c
         bdir -= neck_c
         hdir = obj_body + on - body_c
@@ -354,7 +426,8 @@ def _round_sig6(x: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------------- lines
 LINE_NAMES = ("l l", "l r", "l t", "l b")
 # outward normal direction of each line [rad]: left (-x), right (+x), top (-y), bottom (+y)
-_LINE_NORMAL = np.array([_PI, 0.0, -_PI / 2.0, _PI / 2.0])
+LINE_NORMAL_RAD = (_PI, 0.0, -_PI / 2.0, _PI / 2.0)
+_LINE_NORMAL = np.array(LINE_NORMAL_RAD)
 
 
 @dataclass

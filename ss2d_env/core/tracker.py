@@ -24,13 +24,15 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
+from .kernels import TrackedObservers, TrackerState, TrackRules
 from .params import ServerParams
 from .see_message import SeeBatch
 from .sensor import CLOSE
 
-__all__ = ["Tracker", "unquantize_distance", "COUNT_MAX", "ASSOCIATIONS"]
+__all__ = ["Tracker", "TrackerState", "TrackRules", "TrackedObservers", "unquantize_distance", "COUNT_MAX",
+           "ASSOCIATIONS"]
 
-COUNT_MAX = 1000
+COUNT_MAX = 1000  # the counters' cap: a slot never seen has pos_count COUNT_MAX [cycles]
 N_OBJECTS = 23
 ASSOCIATIONS = ("global", "sequential")
 _TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
@@ -41,6 +43,17 @@ _PLAYER_SLOTS = _TEAM >= 0
 
 def _team_shown(s) -> np.ndarray:
     return s.team if s.team is not None else np.ones(s.kind.shape, dtype=bool)
+
+
+def _state_field(name: str, doc: str) -> property:
+    """A Tracker attribute that is field ``name`` of its TrackerState (assignable)."""
+    def get(self):
+        return getattr(self._state, name)
+
+    def put(self, value):
+        self.state = self._state._replace(**{name: value})
+
+    return property(get, put, doc=doc)
 
 
 def unquantize_distance(seen, qstep: float):
@@ -64,22 +77,55 @@ class Tracker:
         k = len(self.observers)
         self._row_lut = np.full(N_OBJECTS, -1, dtype=np.int64)
         self._row_lut[self.observers] = np.arange(k)
-        self.pos = np.zeros((k, N_OBJECTS, 2))
-        self.vel = np.zeros((k, N_OBJECTS, 2))
-        self.body = np.zeros((k, N_OBJECTS))
-        self.dist_error = np.zeros((k, N_OBJECTS))
-        # pos_count, seen_pos_count, vel_count, body_count in one block: one op per tick
-        self.counts = np.full((4, k, N_OBJECTS), COUNT_MAX, dtype=np.int32)
-        self.seen = np.zeros((k, N_OBJECTS), dtype=bool)  # seen in this cycle's see
-        self.ident = np.zeros((k, N_OBJECTS), dtype=bool)  # last sighting showed the unum
+        self._state = TrackerState(
+            pos=np.zeros((k, N_OBJECTS, 2)),
+            vel=np.zeros((k, N_OBJECTS, 2)),
+            body=np.zeros((k, N_OBJECTS)),
+            dist_error=np.zeros((k, N_OBJECTS)),
+            # pos_count, seen_pos_count, vel_count, body_count in one block: one op per tick
+            counts=np.full((4, k, N_OBJECTS), COUNT_MAX, dtype=np.int32),
+            seen=np.zeros((k, N_OBJECTS), dtype=bool),
+            ident=np.zeros((k, N_OBJECTS), dtype=bool),
+        )
+        self._state_tuple = tuple(self._state)
         self._gate_speed = params.player_speed_max * (1.0 + params.player_rand)
-        self.last_assignment = None
+        self._rules = {a: tuple(TrackRules(params.quantize_step, self._gate_speed, _TEAM, COUNT_MAX,
+                                           a == "sequential")) for a in ASSOCIATIONS}
+        self._last_assignment = None
         self._ar = np.arange(k)
 
+    @property
+    def state(self) -> TrackerState:
+        """The slot arrays (:class:`TrackerState`); the attributes pos, vel, ... are its fields."""
+        return self._state
+
+    @state.setter
+    def state(self, value: TrackerState) -> None:
+        self._state = TrackerState(*value)
+        self._state_tuple = tuple(self._state)
+
+    pos = _state_field("pos", "(K, 23, 2) last seen position [m], global frame")
+    vel = _state_field("vel", "(K, 23, 2) last seen velocity [m/cycle], global frame")
+    body = _state_field("body", "(K, 23) last seen body angle [rad], global frame")
+    dist_error = _state_field("dist_error", "(K, 23) half-width of the last seen distance's interval [m]")
+    counts = _state_field("counts", "(4, K, 23) int32 pos, seen_pos, vel, body counts [cycles]")
+    seen = _state_field("seen", "(K, 23) bool: seen in this cycle's see")
+    ident = _state_field("ident", "(K, 23) bool: the last sighting showed the unum")
     pos_count = property(lambda self: self.counts[0], doc="(K, 23) cycles since last seen")
     seen_pos_count = property(lambda self: self.counts[1], doc="(K, 23) cycles since last seen")
     vel_count = property(lambda self: self.counts[2], doc="(K, 23) cycles since a velocity")
     body_count = property(lambda self: self.counts[3], doc="(K, 23) cycles since a body angle")
+
+    @property
+    def last_assignment(self):
+        """Diagnostics of the latest update: (rows (K,), slot (K, 23) per (see row, message column),
+        -1 for none; anonymous (K, 23) bool, the sightings that were associated), or None.
+        """
+        last = self._last_assignment
+        if last is not None and len(last) == 4:  # from the compiled path: build the mask now
+            rows, slot, kind, ident = last
+            last = self._last_assignment = (rows, slot, (kind != 0) & ~ident & (np.arange(N_OBJECTS) > 0))
+        return last
 
     def rows(self, observer_index: np.ndarray) -> np.ndarray:
         """Tracker rows of the given observer object indices."""
@@ -90,8 +136,9 @@ class Tracker:
 
     def tick(self) -> None:
         """Start of a cycle: every counter grows by one (capped), nothing is 'seen' yet."""
-        np.minimum(self.counts + 1, COUNT_MAX, out=self.counts)
-        self.seen[:] = False
+        st = self._state
+        np.minimum(st.counts + 1, COUNT_MAX, out=st.counts)
+        st.seen[:] = False
 
     def set_self(self, pos: np.ndarray, vel: np.ndarray, body: np.ndarray) -> None:
         """Exact self pose (the documented default): observers' own slots are always fresh."""
@@ -116,15 +163,12 @@ class Tracker:
         rows = self.rows(batch.observer_index)
         if kernels.AVAILABLE:
             slot = np.empty(s.kind.shape, dtype=np.int64)
-            kernels.track_update(
-                rows, np.asarray(batch.observer_index, np.int64), s.kind, s.dist, s.dir, s.dist_chg, s.dir_chg,
-                s.ident, s.chg, s.body_dir, _team_shown(s), np.ascontiguousarray(self_pos),
-                np.ascontiguousarray(self_vel),
-                np.asarray(face, np.float64), self.params.quantize_step, self._gate_speed, _TEAM, self.pos,
-                self.vel, self.body, self.dist_error, self.counts, self.seen, self.ident, slot,
-                self.association == "sequential")
-            anon = (s.kind != 0) & ~s.ident & (np.arange(N_OBJECTS) > 0)
-            self.last_assignment = (rows, slot, anon)
+            # the structs as plain tuples, the fast numba dispatch (see kernels' docstring):
+            # TrackedObservers(rows, index, pos, vel, face) and SightingArrays
+            observers = (rows, np.asarray(batch.observer_index, np.int64), np.ascontiguousarray(self_pos, np.float64),
+                         np.ascontiguousarray(self_vel, np.float64), np.asarray(face, np.float64))
+            kernels.track_update(observers, tuple(s.arrays()), self._state_tuple, self._rules[self.association], slot)
+            self._last_assignment = (rows, slot, s.kind, s.ident)  # the mask is built when asked for
             return
         vis = s.kind != 0
         avg, err = unquantize_distance(np.where(vis, s.dist, 1.0), self.params.quantize_step)
@@ -146,7 +190,7 @@ class Tracker:
                 self._associate_global(rows, anon, close, gx, gy, taken, slot)
             else:
                 self._associate_sequential(rows, anon, close, gx, gy, taken, slot)
-        self.last_assignment = (rows, slot, anon)  # diagnostics: slot per (see row, message column)
+        self._last_assignment = (rows, slot, anon)
         rr, jj = np.nonzero(slot >= 0)
         tgt = slot[rr, jj]
         row = rows[rr]
