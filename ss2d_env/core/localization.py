@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .sensor import LINE_NAMES, SEEN, default_landmarks
+from .sensor import LINE_NAMES, LINE_NORMAL_RAD, SEEN, default_landmarks
 from .tracker import unquantize_distance
 
 __all__ = ["Pose", "localize_objects", "localize_batch", "face_from_line"]
 
-_LINE_NORMAL = {"l l": math.pi, "l r": 0.0, "l t": -math.pi / 2.0, "l b": math.pi / 2.0}
+_LINE_NORMAL = dict(zip(LINE_NAMES, LINE_NORMAL_RAD))  # outward normal of each line [rad]
 _DIR_ERR = math.radians(0.5)
 
 

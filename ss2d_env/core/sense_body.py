@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .sensor import VIEW_WIDTHS
+from .sensor import VIEW_WIDTHS, rad2deg
 
 __all__ = ["COMMAND_COUNTERS", "sense_body", "format_sense_body"]
 
@@ -41,11 +41,11 @@ def sense_body(vel, body: float, neck: float, view_width: int, stamina: float, *
     return {
         "view_mode": ("high", VIEW_WIDTHS[int(view_width)]),
         "stamina": (float(stamina), float(effort), float(capacity)),
-        "speed": (speed, _trunc(a * (180.0 / math.pi))),
-        "head_angle": _trunc(neck * (180.0 / math.pi)),
+        "speed": (speed, _trunc(rad2deg(a))),
+        "head_angle": _trunc(rad2deg(neck)),
         "counters": {name: int((counters or {}).get(name, 0)) for name in COMMAND_COUNTERS},
         "collision": collision,
-        "focus_point": (float(focus_dist), _trunc(focus_dir * (180.0 / math.pi))),
+        "focus_point": (float(focus_dist), _trunc(rad2deg(focus_dir))),
     }
 
 
