@@ -1,5 +1,21 @@
 """Estimator plug-ins: predict where unseen objects really are (DESIGN.md section 7)."""
 
-from .base import REGISTRY, Estimator, Observation, WorldEstimate, make_estimator, register
+from .base import (
+    COUNT_MAX,
+    ENTRY_POINT_GROUP,
+    REGISTRY,
+    Estimator,
+    EstimatorEntry,
+    Observation,
+    WorldEstimate,
+    check_online_estimator,
+    known_estimators,
+    learned_estimators,
+    make_estimator,
+    online_estimators,
+    register,
+)
 
-__all__ = ["REGISTRY", "Estimator", "Observation", "WorldEstimate", "make_estimator", "register"]
+__all__ = ["COUNT_MAX", "ENTRY_POINT_GROUP", "REGISTRY", "Estimator", "EstimatorEntry", "Observation", "WorldEstimate",
+           "check_online_estimator", "known_estimators", "learned_estimators", "make_estimator", "online_estimators",
+           "register"]

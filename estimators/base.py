@@ -12,7 +12,11 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Observation", "WorldEstimate", "Estimator", "REGISTRY", "make_estimator", "register"]
+from ss2d_env.core.constants import COUNT_MAX
+
+__all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
+           "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
+           "check_online_estimator", "estimator_with_checkpoints", "COUNT_MAX"]
 
 
 @dataclass
@@ -48,19 +52,33 @@ class Observation:
                     view_width=1, face=0.0, dist_error=None) -> Observation:
         """From tracker rows (``counts`` = (4, 23): pos, seen_pos, vel, body counts).
 
-        Never-seen slots (pos_count = 1000) get NaN positions and velocities.
+        Never-seen slots (pos_count = COUNT_MAX) get NaN positions and velocities.
         """
-        known = counts[0] < 1000
+        known = counts[0] < COUNT_MAX
         pos = np.where(known[:, None], pos, np.nan)
-        vel = np.where((counts[2] < 1000)[:, None], vel, np.nan)
+        vel = np.where((counts[2] < COUNT_MAX)[:, None], vel, np.nan)
         return cls(cycle, observer, pos, vel, np.asarray(body, float), counts[0].copy(), counts[2].copy(),
                    counts[3].copy(), np.asarray(seen, bool), np.asarray(ident, bool), bool(saw), int(view_width),
                    float(face), dist_error)
 
+    @classmethod
+    def from_match(cls, match, agent: int) -> Observation:
+        """The observation of object ``agent`` (1..22) in a running ``ss2d_env.core.match.Match`` now."""
+        tr, row = match.tracker, agent - 1
+        return cls.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
+                               tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
+                               view_width=int(match.view_width[agent]),
+                               face=float(match.field.body[agent] + match.field.neck[agent]),
+                               dist_error=tr.dist_error[row])
+
 
 @dataclass
 class WorldEstimate:
-    """Believed positions (23, 2) [m], velocities (23, 2) [m/cycle] and 1-sigma error (23,) [m]."""
+    """Believed positions (23, 2) [m], velocities (23, 2) [m/cycle] and 1-sigma error (23,) [m].
+
+    An object the observer knows nothing of (never seen) is missing: NaN position and velocity,
+    error ``inf``.
+    """
 
     pos: np.ndarray
     vel: np.ndarray
@@ -81,21 +99,78 @@ class Estimator(Protocol):
         """Believed state of the 23 objects now."""
 
 
-REGISTRY: dict[str, str] = {
-    "last_seen": "estimators.last_seen:LastSeen",
-    "helios": "estimators.helios:Helios",
-    "kalman": "estimators.kalman:Kalman",
-    "dnn": "estimators.learned.dnn:DNNEstimator",
-    "lstm": "estimators.learned.lstm:LSTMEstimator",
-    "joint": "estimators.learned.joint:JointEstimator",
+@dataclass(frozen=True)
+class EstimatorEntry:
+    """A registered estimator: where its class lives and whether it needs a trained checkpoint."""
+
+    target: str  # "module:Class"
+    needs_checkpoint: bool = False  # learned estimators: make_estimator(name, checkpoint=PATH)
+
+
+ENTRY_POINT_GROUP = "ss2d_vision.estimators"  # third parties: name = "package.module:Class"
+
+REGISTRY: dict[str, EstimatorEntry] = {
+    "last_seen": EstimatorEntry("estimators.last_seen:LastSeen"),
+    "helios": EstimatorEntry("estimators.helios:Helios"),
+    "kalman": EstimatorEntry("estimators.kalman:Kalman"),
+    "dnn": EstimatorEntry("estimators.learned.dnn:DNNEstimator", needs_checkpoint=True),
+    "lstm": EstimatorEntry("estimators.learned.lstm:LSTMEstimator", needs_checkpoint=True),
+    "joint": EstimatorEntry("estimators.learned.joint:JointEstimator", needs_checkpoint=True),
 }
+_entry_points_loaded = False
 
 
-def register(name: str, target: str) -> None:
-    """Register ``name -> "module:Class"`` (idempotent for the same target)."""
-    if name in REGISTRY and REGISTRY[name] != target:
-        raise ValueError(f"estimator {name!r} is already registered as {REGISTRY[name]!r}")
-    REGISTRY[name] = target
+def register(name: str, target: str, *, needs_checkpoint: bool = False) -> None:
+    """Register ``name -> "module:Class"`` (idempotent for the same target).
+
+    Third-party packages can instead declare an entry point in the group
+    ``ss2d_vision.estimators`` (``name = "package.module:Class"``; a class attribute
+    ``needs_checkpoint = True`` marks a learned one); they are found on first use.
+    """
+    if not isinstance(name, str) or not name or ":" in name:
+        raise ValueError(f"estimator name must be a non-empty string without ':', got {name!r}")
+    entry = EstimatorEntry(target, bool(needs_checkpoint))
+    if name in REGISTRY and REGISTRY[name] != entry:
+        raise ValueError(f"estimator {name!r} is already registered as {REGISTRY[name].target!r}")
+    REGISTRY[name] = entry
+
+
+def _load_entry_points() -> None:
+    global _entry_points_loaded
+    if _entry_points_loaded:
+        return
+    _entry_points_loaded = True
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        if ep.name not in REGISTRY:
+            cls = ep.load()
+            register(ep.name, ep.value, needs_checkpoint=bool(getattr(cls, "needs_checkpoint", False)))
+
+
+def known_estimators() -> list[str]:
+    """All registered names (built-in and entry points), sorted."""
+    _load_entry_points()
+    return sorted(REGISTRY)
+
+
+def learned_estimators() -> tuple[str, ...]:
+    """The registered estimators that need a trained checkpoint (``dnn``, ``lstm``, ``joint`` ...)."""
+    _load_entry_points()
+    return tuple(n for n, e in REGISTRY.items() if e.needs_checkpoint)
+
+
+def online_estimators() -> tuple[str, ...]:
+    """The registered estimators that run without a checkpoint (``last_seen``, ``helios``, ``kalman`` ...)."""
+    _load_entry_points()
+    return tuple(n for n, e in REGISTRY.items() if not e.needs_checkpoint)
+
+
+def check_online_estimator(name: str, what: str = "estimator") -> None:
+    """Raise ``ValueError`` naming ``what`` unless ``name`` is registered and needs no checkpoint."""
+    if name not in online_estimators():
+        raise ValueError(f"{what} must be one of {', '.join(online_estimators())} (no checkpoint needed), "
+                         f"got {name!r}")
 
 
 def _load(target: str) -> type:
@@ -109,8 +184,23 @@ def make_estimator(name: str | type, **kwargs: Any) -> Estimator:
     """Build an estimator from a registered name, a ``"module:Class"`` string or a class."""
     if isinstance(name, type):
         return name(**kwargs)
+    _load_entry_points()
     if name in REGISTRY:
-        return _load(REGISTRY[name])(**kwargs)
-    if ":" in name:
+        return _load(REGISTRY[name].target)(**kwargs)
+    if isinstance(name, str) and ":" in name:
         return _load(name)(**kwargs)
-    raise ValueError(f"unknown estimator {name!r}; known: {sorted(REGISTRY)}")
+    raise ValueError(f"unknown estimator {name!r}; known: {', '.join(sorted(REGISTRY))}")
+
+
+def estimator_with_checkpoints(name: str, checkpoint_dir: str | None = None) -> Estimator:
+    """``make_estimator(name)``, with ``checkpoint=checkpoint_dir/name`` for the learned ones.
+
+    Raises ``ValueError`` naming the estimator if it needs a checkpoint and no folder is given.
+    """
+    import os
+
+    if name in learned_estimators():
+        if not checkpoint_dir:
+            raise ValueError(f"estimator {name!r} needs --checkpoint-dir with {name}.safetensors")
+        return make_estimator(name, checkpoint=os.path.join(checkpoint_dir, name))
+    return make_estimator(name)

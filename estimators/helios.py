@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 
 from ss2d_env.core.params import ServerParams
+from ss2d_env.core.sensor import half_cone_rad
 
-from .base import Observation, WorldEstimate
+from .base import COUNT_MAX, Observation, WorldEstimate
 
 __all__ = ["Helios"]
 
-_HALF_CONE = np.deg2rad(np.array([30.0, 60.0, 90.0]))
 _FORGET = 30
 _BIG = 50.0  # [m] error of a forgotten / erased player
 
@@ -36,10 +36,10 @@ class Helios:
         self.p = params or ServerParams()
         self.pos = np.zeros((23, 2))
         self.vel = np.zeros((23, 2))
-        self.vel_count = np.full(23, 1000)
+        self.vel_count = np.full(23, COUNT_MAX)
         self.known = np.zeros(23, bool)
         self.last_seen_pos = np.zeros((23, 2))
-        self.last_seen_cycle = np.full(23, -1000)
+        self.last_seen_cycle = np.full(23, -COUNT_MAX)
         self.ghost = np.zeros(23, int)
         self.erased = np.zeros(23, bool)
         self.err = np.full(23, np.inf)
@@ -62,13 +62,13 @@ class Helios:
         if moving[0]:
             self.pos[0] += self.vel[0]
             self.vel[0] *= p.ball_decay
-        self.vel_count = np.minimum(self.vel_count + 1, 1000)
+        self.vel_count = np.minimum(self.vel_count + 1, COUNT_MAX)
         # ---- ghosts: expected in the cone, not seen
         if obs.saw:
             rel = self.pos - obs.self_pos
             ang = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - obs.face)))
             margin = np.where(team == my_team, np.deg2rad(5.0), np.deg2rad(1.0))
-            inside = (np.abs(ang) < _HALF_CONE[obs.view_width] - margin) & self.known & ~seen & ~ball
+            inside = (np.abs(ang) < half_cone_rad(obs.view_width, p) - margin) & self.known & ~seen & ~ball
             inside[me] = False
             self.ghost[inside] += 1
             self.erased |= (self.ghost >= 2) & (obs.pos_count >= 10) & ~ball
@@ -96,7 +96,7 @@ class Helios:
                 self.vel_count[j] = gap
             else:
                 self.vel[j] = 0.0
-                self.vel_count[j] = 1000
+                self.vel_count[j] = COUNT_MAX
             self.pos[j] = new
             self.last_seen_pos[j] = new
             self.last_seen_cycle[j] = self.cycle
@@ -109,11 +109,11 @@ class Helios:
         self.known[me] = True
         de = obs.dist_error if obs.dist_error is not None else np.zeros(23)
         reach = np.where(ball, p.ball_speed_max * 0.3, p.player_speed_max)
-        self.err = np.where(self.known, de + reach * np.minimum(obs.pos_count, 1000), np.inf)
+        self.err = np.where(self.known, de + reach * np.minimum(obs.pos_count, COUNT_MAX), np.inf)
         self.err[((obs.pos_count >= _FORGET) | self.erased) & self.known] = _BIG
         self.err[me] = 0.0
 
     def predict(self) -> WorldEstimate:
-        """Believed positions: never-seen objects at the field centre (error inf)."""
-        pos = np.where(self.known[:, None], self.pos, 0.0)
-        return WorldEstimate(pos, np.where(self.known[:, None], self.vel, 0.0), self.err.copy())
+        """Believed positions; never-seen objects are missing (NaN, error inf)."""
+        pos = np.where(self.known[:, None], self.pos, np.nan)
+        return WorldEstimate(pos, np.where(self.known[:, None], self.vel, np.nan), self.err.copy())

@@ -132,8 +132,8 @@ class Kalman:
             self.P[j] = (np.eye(4) - K @ H) @ Pj
 
     def predict(self) -> WorldEstimate:
-        """Posterior means; never-seen objects at the field centre (error inf)."""
-        pos = np.where(self.known[:, None], self.x[:, :2], 0.0)
-        vel = np.where(self.known[:, None], self.x[:, 2:], 0.0)
+        """Posterior means; never-seen objects are missing (NaN, error inf)."""
+        pos = np.where(self.known[:, None], self.x[:, :2], np.nan)
+        vel = np.where(self.known[:, None], self.x[:, 2:], np.nan)
         err = np.where(self.known, np.sqrt(np.maximum(self.P[:, 0, 0] + self.P[:, 1, 1], 0.0)), np.inf)
         return WorldEstimate(pos, vel, err)

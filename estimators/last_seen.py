@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Observation, WorldEstimate
+from .base import COUNT_MAX, Observation, WorldEstimate
 
 __all__ = ["LastSeen"]
 
 
 class LastSeen:
-    """Believed position = the tracker's last seen position; never seen = the field centre."""
+    """Believed position = the tracker's last seen position; never seen = missing (NaN)."""
 
     def __init__(self) -> None:
         self._obs: Observation | None = None
@@ -26,9 +26,7 @@ class LastSeen:
     def predict(self) -> WorldEstimate:
         """Positions (23, 2) [m]; error grows with pos_count by the players' reach per cycle."""
         if self._obs is None:
-            return WorldEstimate(np.zeros((23, 2)), np.zeros((23, 2)), np.full(23, np.inf))
+            return WorldEstimate(np.full((23, 2), np.nan), np.full((23, 2), np.nan), np.full(23, np.inf))
         o = self._obs
-        pos = np.where(np.isnan(o.pos), 0.0, o.pos)
-        vel = np.where(np.isnan(o.vel), 0.0, o.vel)
-        err = np.where(o.pos_count >= 1000, np.inf, 0.6 * o.pos_count)
-        return WorldEstimate(pos, vel, err)
+        err = np.where(o.pos_count >= COUNT_MAX, np.inf, 0.6 * o.pos_count)
+        return WorldEstimate(o.pos.copy(), o.vel.copy(), err)

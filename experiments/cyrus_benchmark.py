@@ -16,8 +16,8 @@ from _args import parse
 
 from estimators.learned.models import PAPER_SIZES
 from estimators.learned.train import TrainConfig, train
-from ss2d_env.benchmark import format_summary, run_benchmark
-from ss2d_env.datagen import generate
+from ss2d_env.study.accuracy import format_summary, run_benchmark
+from ss2d_env.study.generate import generate
 
 
 @dataclass

@@ -2,7 +2,7 @@
 
 CleanRL-style: one file, dataclass arguments. DQN needs one Discrete action, so the
 ``MultiDiscrete([3, N])`` (width, neck bin) action is flattened to ``Discrete(3 N)``
-(``ss2d_env.rl.FlatViewNeck``); observations are normalised (VecNormalize), evaluations replay
+(``ss2d_env.view.rl.FlatViewNeck``); observations are normalised (VecNormalize), evaluations replay
 fixed held-out games (seed + 10000), the best policy is saved as ``best_model.zip`` +
 ``best_model.normalize.json`` (``ss2d view evaluate --policy RUN/best_model.zip`` reads both).
 Tiny: ``python experiments/train_view_dqn.py --total-timesteps 512 --episode-cycles 128``.
@@ -46,7 +46,7 @@ def main(args: Args) -> Path:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
-    from ss2d_env.rl import FlatViewNeck, env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.view.rl import FlatViewNeck, env_kwargs, learn_and_save, new_run_dir
 
     if args.neck_bins < 2:
         raise SystemExit("--neck-bins must be >= 2 (the neck is part of the DQN action)")

@@ -58,7 +58,7 @@ def main(args: Args) -> Path:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
-    from ss2d_env.rl import actor_freeze_callback, dagger, env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.view.rl import actor_freeze_callback, dagger, env_kwargs, learn_and_save, new_run_dir
 
     torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "ppo", args.seed, args)

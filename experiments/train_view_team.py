@@ -1,7 +1,7 @@
 """A shared view policy for a whole team, learned with PPO on the PettingZoo env.
 
 CleanRL-style: one file, dataclass arguments. Every player of the team (default left) is one
-slot of an SB3 VecEnv (``ss2d_env.team_vec_env.TeamVecEnv``, our small stand-in for
+slot of an SB3 VecEnv (``ss2d_env.view.rl.team_vec_env.TeamVecEnv``, our small stand-in for
 SuperSuit), so one policy learns from 11 players' experience at once; the other team looks
 with the scripted behaviour. Reward per player: minus its own estimator's weighted error.
 Observations and action space (``MultiDiscrete([3, N])``) are those of SS2DVision-v0, so the
@@ -48,15 +48,15 @@ def main(args: Args) -> Path:
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from ss2d_env.rl import env_kwargs, learn_and_save, new_run_dir
-    from ss2d_env.team_vec_env import TeamVecEnv
+    from ss2d_env.view.rl import env_kwargs, learn_and_save, new_run_dir
+    from ss2d_env.view.rl.team_vec_env import TeamVecEnv
 
     torch.set_num_threads(args.torch_threads)
     run = new_run_dir(args.out, "team_ppo", args.seed, args)
     cfg = env_kwargs(args.episode_cycles, 0, args.estimator, ball_weight=args.ball_weight)["config"]
     if args.belief:
-        cfg["match"]["belief_sides"] = [args.team]
-        cfg["match"]["belief_estimator"] = args.estimator
+        cfg["belief_sides"] = [args.team]
+        cfg["belief_estimator"] = args.estimator
     envs = VecNormalize(VecMonitor(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins, seed=args.seed)),
                         gamma=args.gamma)
     eval_env = VecNormalize(VecMonitor(TeamVecEnv(cfg, team=args.team, neck_bins=args.neck_bins,

@@ -40,8 +40,8 @@ def main(args: Args) -> dict:
 
     torch.set_num_threads(1)  # policy MLPs are tiny
     from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
-    from ss2d_env.rl import normalizer_path
-    from ss2d_env.view_eval import evaluate_policies, plot_summary
+    from ss2d_env.view.evaluate import evaluate_policies, plot_summary
+    from ss2d_env.view.rl import normalizer_path
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,7 @@ __all__ = ["main"]
 
 
 def _fidelity_predict(args) -> int:
-    from .fidelity import predict_file
+    from .realgames.sensor_fidelity import predict_file
 
     n = predict_file(args.input, args.output, seed=args.seed)
     print(f"wrote {n} predicted see messages to {args.output}")
@@ -22,7 +22,7 @@ def _fidelity_predict(args) -> int:
 
 
 def _fidelity_score(args) -> int:
-    from .fidelity import format_report, read_records, score_records
+    from .realgames.sensor_fidelity import format_report, read_records, score_records
 
     rep = score_records(read_records(args.recorded), seed=args.seed)
     if args.json:
@@ -33,7 +33,7 @@ def _fidelity_score(args) -> int:
 
 
 def _bench_env(args) -> int:
-    from .bench import bench_env
+    from .tools.speed import bench_env
 
     if args.profile:
         import cProfile
@@ -58,7 +58,7 @@ def _bench_env(args) -> int:
 
 
 def _generate(args) -> int:
-    from .datagen import generate, generate_from_rcg, parse_teams
+    from .study.generate import generate, generate_from_rcg, parse_teams
 
     if args.from_rcg:
         res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed)
@@ -93,7 +93,7 @@ def _train(args) -> int:
 
 
 def _benchmark(args) -> int:
-    from .benchmark import format_summary, run_benchmark
+    from .study.accuracy import format_summary, run_benchmark
 
     observers = [int(o) for o in args.observers.split(",")] if args.observers else None
     summary = run_benchmark(args.data, [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
@@ -105,8 +105,8 @@ def _benchmark(args) -> int:
 
 
 def _pipeline(args) -> int:
-    from .benchmark import format_summary
-    from .pipeline import run_pipeline
+    from .study.accuracy import format_summary
+    from .study.pipeline import run_pipeline
 
     res = run_pipeline(args.out, games=args.games, test_games=args.test_games, cycles=args.cycles,
                        epochs=args.epochs, seed=args.seed, workers=args.workers)
@@ -119,7 +119,7 @@ def _pipeline(args) -> int:
 
 
 def _rcg_check_sensor(args) -> int:
-    from .rcg_replay import check_sensor
+    from .realgames.check_sensor import check_sensor
 
     obs = [o.strip() for o in args.observers.split(",")] if args.observers else None
     r = check_sensor(args.game_dir, obs, max_frames=args.max_frames)
@@ -135,8 +135,8 @@ def _rcg_check_sensor(args) -> int:
 
 
 def _rcg_compare_beliefs(args) -> int:
-    from .beliefs import compare_beliefs
-    from .benchmark import format_summary
+    from .realgames.compare_beliefs import compare_beliefs
+    from .study.accuracy import format_summary
 
     frames = tuple(int(v) for v in args.score_frames.split(":")) if args.score_frames else None
     if frames is not None and (len(frames) != 2 or frames[0] >= frames[1]):
@@ -152,9 +152,9 @@ def _rcg_compare_beliefs(args) -> int:
 def _rcg_replay(args) -> int:
     import tempfile
 
-    from .benchmark import format_summary, run_benchmark
     from .io.episodes import write_episode
     from .io.rcg import rcg_episodes
+    from .study.accuracy import format_summary, run_benchmark
 
     observers = [_observer_index(o) for o in args.observers.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
@@ -199,7 +199,7 @@ def _one_torch_thread() -> None:
 
 
 def _view_evaluate(args) -> int:
-    from .view_eval import evaluate_policies, format_table
+    from .view.evaluate import evaluate_policies, format_table
 
     _one_torch_thread()
 
@@ -213,7 +213,7 @@ def _view_evaluate(args) -> int:
 
 
 def _view_goals(args) -> int:
-    from .view_goals import evaluate_goals, format_goals
+    from .view.goals import evaluate_goals, format_goals
 
     _one_torch_thread()
 
@@ -227,7 +227,7 @@ def _view_goals(args) -> int:
 
 
 def _demo(args) -> int:
-    from .demo import run_demo
+    from .tools.demo import run_demo
 
     run_demo(cycles=args.cycles, seed=args.seed, out=args.out)
     return 0
@@ -275,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_generate)
 
     p = sub.add_parser("train", help="train a learned estimator (dnn, lstm, joint) on episodes")
-    p.add_argument("--estimator", required=True, choices=("dnn", "lstm", "joint"))
+    from estimators.base import learned_estimators
+
+    p.add_argument("--estimator", required=True, choices=learned_estimators())
     p.add_argument("--data", required=True, help="folder of episodes (ss2d generate)")
     p.add_argument("--out", required=True, help="checkpoint path prefix (writes .safetensors, .json, .log.csv)")
     p.add_argument("--epochs", type=int, default=8)

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from ss2d_env.core.match import Match, MatchConfig
-from ss2d_env.view_goals import evaluate_goals, play_game
+from ss2d_env.envs.belief_team import BeliefPlay
+from ss2d_env.envs.common import EnvConfig
+from ss2d_env.view.goals import evaluate_goals, play_game
 
 
-def _run(cfg, seed=4):
-    m = Match(cfg, seed=seed)
+def _run(cfg, seed=4, hook=None):
+    m = Match(cfg, seed=seed, decision_hook=hook)
     while not m.done:
         m.step()
     return m
@@ -23,11 +25,11 @@ def _run(cfg, seed=4):
 def test_belief_team_decides_from_its_beliefs():
     base = dict(max_cycles=300, left_team="possession", right_team="possession")
     truth = _run(MatchConfig(**base))
-    belief = _run(MatchConfig(**base, belief_sides=("left",)))
+    belief = _run(MatchConfig(**base), hook=BeliefPlay(("left",)))
     # the right team decides from the truth in both games, the left one does not: the games part
     assert not np.allclose(truth.field.pos, belief.field.pos)
     # the belief players' world model is what the estimator believes, close to the truth when fresh
-    b = belief.beliefs
+    b = belief.hook
     assert b.agents == list(range(1, 12))
     err = np.hypot(*(b.pos[9, 0] - belief.field.pos[0]))
     assert belief.tracker.pos_count[8, 0] > 5 or err < 5.0
@@ -36,17 +38,22 @@ def test_belief_team_decides_from_its_beliefs():
 
 
 def test_belief_match_is_deterministic():
-    cfg = MatchConfig(max_cycles=120, belief_sides=("right",))
-    a, b = _run(cfg, 7), _run(cfg, 7)
+    cfg = MatchConfig(max_cycles=120)
+    a, b = _run(cfg, 7, BeliefPlay(("right",))), _run(cfg, 7, BeliefPlay(("right",)))
     assert np.array_equal(a.field.pos, b.field.pos)
 
 
 def test_belief_config_errors():
     with pytest.raises(ValueError, match="belief_sides"):
-        MatchConfig(belief_sides=("middle",))
+        BeliefPlay(("middle",))
     with pytest.raises(ValueError, match="belief_estimator"):
-        MatchConfig(belief_sides=("left",), belief_estimator="dnn")
-    assert MatchConfig.coerce({"belief_sides": ["left"]}).belief_sides == ("left",)
+        BeliefPlay(("left",), "dnn")
+    with pytest.raises(ValueError, match="EnvConfig.belief_sides"):
+        EnvConfig(belief_sides=("middle",))
+    with pytest.raises(ValueError, match="EnvConfig.belief_estimator"):
+        EnvConfig(belief_sides=("left",), belief_estimator="joint")
+    assert EnvConfig.coerce({"belief_sides": ["left"]}).belief_sides == ("left",)
+    assert isinstance(EnvConfig(belief_sides=("left",)).new_match().hook, BeliefPlay)
 
 
 def test_view_policy_drives_the_belief_team():
@@ -73,8 +80,8 @@ def test_goals_summary_and_cli(tmp_path):
 def test_team_vec_env_and_its_policy_in_the_gym_env(tmp_path):
     from stable_baselines3 import PPO
 
-    from ss2d_env.policies import make_policy
-    from ss2d_env.team_vec_env import TeamVecEnv
+    from ss2d_env.view.policies import make_policy
+    from ss2d_env.view.rl.team_vec_env import TeamVecEnv
 
     v = TeamVecEnv({"match": {"max_cycles": 20}}, neck_bins=3, seed=0)
     o = v.reset()
@@ -103,7 +110,7 @@ def test_flat_action_wrapper_and_normaliser(tmp_path):
     import gymnasium as gym
 
     import ss2d_env  # noqa: F401
-    from ss2d_env.rl import FlatViewNeck, ObsNormalizer
+    from ss2d_env.view.rl import FlatViewNeck, ObsNormalizer
 
     env = FlatViewNeck(gym.make("SS2DVision-v0", neck_bins=5, match={"max_cycles": 10}))
     assert env.action_space.n == 15 and list(env.action(13)) == [2, 3]
@@ -127,7 +134,7 @@ def test_imitation_reaches_the_teacher_with_dagger():
     from stable_baselines3.common.vec_env import VecNormalize
 
     import ss2d_env  # noqa: F401
-    from ss2d_env.rl import dagger, env_kwargs, teacher_rollouts
+    from ss2d_env.view.rl import dagger, env_kwargs, teacher_rollouts
 
     torch.manual_seed(0)
     kw = env_kwargs(200, 3, "last_seen")

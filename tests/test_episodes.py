@@ -63,7 +63,7 @@ def test_bad_files(tmp_path, episode):
 
 
 def test_generate_is_resumable_and_deterministic(tmp_path):
-    from ss2d_env.datagen import generate
+    from ss2d_env.study.generate import generate
 
     a = tmp_path / "a"
     s1 = generate(3, a, cycles=40, workers=2, seed=4, progress=False)
@@ -84,7 +84,7 @@ def test_generate_is_resumable_and_deterministic(tmp_path):
 def test_ray_backend_without_ray_is_a_clear_error(tmp_path):
     import importlib.util
 
-    from ss2d_env.datagen import generate
+    from ss2d_env.study.generate import generate
 
     if importlib.util.find_spec("ray") is not None:
         pytest.skip("ray is installed: the error path does not apply")

@@ -9,13 +9,13 @@ import sys
 import numpy as np
 import pytest
 
-from estimators import REGISTRY, make_estimator
+from estimators import REGISTRY, learned_estimators, make_estimator
 from ss2d_env.core.match import MatchConfig
-from ss2d_env.datagen import generate
-from ss2d_env.evaluation import observations
 from ss2d_env.io.episodes import read_episode
+from ss2d_env.study.evaluate import observations
+from ss2d_env.study.generate import generate
 
-LEARNED = ("dnn", "lstm", "joint")
+LEARNED = learned_estimators()
 
 
 @pytest.fixture(scope="module")
@@ -56,9 +56,12 @@ def test_contract(name, tiny):
     ep = read_episode(sorted(data.glob("game_*.npz"))[0])
     est = _make(name, ck)
     out = _run(est, ep, cycles=80)
-    assert out.shape == (81, 23, 2) and np.isfinite(out).all()
+    assert out.shape == (81, 23, 2) and not np.isinf(out).any()
     first = est.predict()
     assert first.pos.shape == (23, 2) and first.error.shape == (23,)
+    # missing (NaN) exactly where the estimator knows nothing (error inf); learned ones always guess
+    unknown = np.isinf(first.error)
+    assert (np.isnan(first.pos).any(axis=1) == (unknown & (name not in LEARNED))).all()
     # the observer's own slot is exact
     np.testing.assert_allclose(out[-1][9], ep.arrays["pos"][80, 9], atol=1e-9)
     # reset clears the state, and the same input gives the same output
@@ -82,8 +85,11 @@ def test_all_unseen_frame():
         est.reset(params=None)
         est.update(obs)
         p = est.predict()
-        assert p.pos.shape == (23, 2) and np.isfinite(p.pos).all()
-        assert tuple(p.pos[9]) == (-10.0, 5.0) and np.isinf(p.error[1:9]).all()
+        assert p.pos.shape == (23, 2)
+        # never-seen objects are missing: NaN, error inf; the observer itself is known exactly
+        others = np.arange(23) != 9
+        assert np.isnan(p.pos[others]).all() and np.isnan(p.vel[others]).all() and np.isinf(p.error[others]).all()
+        assert tuple(p.pos[9]) == (-10.0, 5.0) and p.error[9] < 0.01
 
 
 @pytest.mark.parametrize("kind", LEARNED)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ss2d_env.core.localization import localize_batch, localize_objects
 from ss2d_env.core.match import Match, MatchConfig
-from ss2d_env.fidelity import read_records
+from ss2d_env.realgames.sensor_fidelity import read_records
 
 from .conftest import DATA
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ss2d_env.core.match import Match, MatchConfig
-from ss2d_env.policies import POLICIES, make_policy
+from ss2d_env.view.policies import POLICIES, make_policy
 
 
 @pytest.mark.parametrize("name", sorted(POLICIES))
@@ -54,7 +54,7 @@ def test_trained_sb3_policy_is_usable(tmp_path):
     from stable_baselines3 import PPO
 
     from ss2d_env.envs.vision_env import SS2DVisionEnv
-    from ss2d_env.view_eval import evaluate_policies
+    from ss2d_env.view.evaluate import evaluate_policies
 
     env = SS2DVisionEnv({"match": {"max_cycles": 60}, "neck_bins": 3})
     model = PPO("MlpPolicy", env, n_steps=32, batch_size=32, seed=0, verbose=0)
@@ -75,8 +75,8 @@ def test_shipped_learned_policy_runs_in_the_gym_env(name):
     import gymnasium as gym
 
     import ss2d_env  # noqa: F401
-    from ss2d_env.policies import LEARNED_PATH, LEARNED_TEAM_PATH
-    from ss2d_env.rl import normalizer_path
+    from ss2d_env.view.policies import LEARNED_PATH, LEARNED_TEAM_PATH
+    from ss2d_env.view.rl import normalizer_path
 
     path = LEARNED_PATH if name == "learned" else LEARNED_TEAM_PATH
     assert path.exists() and normalizer_path(path).exists()

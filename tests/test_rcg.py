@@ -11,7 +11,7 @@ import pytest
 from ss2d_env.core.match import MatchConfig
 from ss2d_env.io.episodes import record_game
 from ss2d_env.io.rcg import PLAYER_FIELDS, RcgError, episode_frames, read_rcg, write_rcg
-from ss2d_env.rcg_replay import check_sensor
+from ss2d_env.realgames.check_sensor import check_sensor
 
 from .conftest import DATA, shared_file
 
@@ -126,8 +126,8 @@ def test_compare_beliefs_cli(tmp_path):
 
 
 def test_generate_from_rcg_and_replay(tmp_path):
-    from ss2d_env.datagen import generate_from_rcg
     from ss2d_env.io.episodes import read_episode, replay_observations
+    from ss2d_env.study.generate import generate_from_rcg
 
     (tmp_path / "logs").mkdir()
     shutil.copy(DATA / "game1_first200.rcg.gz", tmp_path / "logs" / "g.rcg.gz")

@@ -102,7 +102,7 @@ def _check_same_structure(ours: dict, real: dict) -> None:
     assert set(ours["kinds"][21:]) <= set(real["kinds"][21:])
     assert ours["sizes"] == real["sizes"] == {22}
     assert ours["shapes"] <= real["shapes"], ours["shapes"] - real["shapes"]
-    for _, atoms, groups in ours["shapes"]:
+    for _, _atoms, groups in ours["shapes"]:
         assert [g for g, _ in groups if g != "f"] == ["v", "fp", "s", "c"] and dict(groups)["c"] == 12
 
 

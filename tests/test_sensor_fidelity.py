@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ss2d_env.core.sensor import advance_see_counter
-from ss2d_env.fidelity import read_records, score_records
+from ss2d_env.realgames.sensor_fidelity import read_records, score_records
 
 from .conftest import DATA, shared_file
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..base import Observation
+from ..base import COUNT_MAX, Observation
 
 __all__ = ["N_FEATURES", "SCALE", "own_order", "features", "features_from_replay", "targets_from_truth",
            "to_world"]
@@ -38,9 +38,9 @@ def features_from_replay(pos, vel, body, counts, observer: int) -> np.ndarray:
     pc = np.minimum(counts[..., 0, :], 30)
     vc = np.minimum(counts[..., 2, :], 30)
     bc = np.minimum(counts[..., 3, :], 30)
-    known = counts[..., 0, :] < 1000
-    vknown = counts[..., 2, :] < 1000
-    bknown = counts[..., 3, :] < 1000
+    known = counts[..., 0, :] < COUNT_MAX
+    vknown = counts[..., 2, :] < COUNT_MAX
+    bknown = counts[..., 3, :] < COUNT_MAX
     x = np.where(known, pos[..., 0] * s, 0.0) / SCALE[0]
     y = np.where(known, pos[..., 1] * s, 0.0) / SCALE[1]
     vx = np.where(vknown, vel[..., 0] * s, 0.0) / 3.0

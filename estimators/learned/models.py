@@ -13,7 +13,7 @@ from torch import nn
 
 from .features import N_FEATURES
 
-__all__ = ["ModelConfig", "DNN", "LSTMNet", "JointNet", "build_model", "PAPER_SIZES"]
+__all__ = ["ModelConfig", "DNN", "LSTMNet", "JointNet", "build_model", "PAPER_SIZES", "MODEL_KINDS"]
 
 
 @dataclass
@@ -109,7 +109,9 @@ class JointNet(nn.Module):
 
 def build_model(cfg: ModelConfig) -> nn.Module:
     """The network of ``cfg.kind``."""
-    kinds = {"dnn": DNN, "lstm": LSTMNet, "joint": JointNet}
-    if cfg.kind not in kinds:
-        raise ValueError(f"unknown learned model {cfg.kind!r}; known: {sorted(kinds)}")
-    return kinds[cfg.kind](cfg)
+    if cfg.kind not in MODEL_KINDS:
+        raise ValueError(f"unknown learned model {cfg.kind!r}; known: {', '.join(MODEL_KINDS)}")
+    return MODEL_KINDS[cfg.kind](cfg)
+
+
+MODEL_KINDS = {"dnn": DNN, "lstm": LSTMNet, "joint": JointNet}  # the trainable networks, by estimator name

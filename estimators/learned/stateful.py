@@ -7,7 +7,7 @@ import collections
 import numpy as np
 import torch
 
-from ..base import Observation, WorldEstimate
+from ..base import COUNT_MAX, Observation, WorldEstimate
 from .checkpoint import load_checkpoint
 from .features import features, to_world
 
@@ -59,6 +59,6 @@ class LearnedEstimator:
         pos = to_world(self._pred, self._obs.observer)
         me = self._obs.observer
         pos[me] = self._obs.pos[me]
-        err = np.where(self._obs.pos_count >= 1000, np.inf, 0.3 + 0.5 * np.minimum(self._obs.pos_count, 30))
+        err = np.where(self._obs.pos_count >= COUNT_MAX, np.inf, 0.3 + 0.5 * np.minimum(self._obs.pos_count, 30))
         err[me] = 0.0
         return WorldEstimate(pos, np.zeros((23, 2)), err)

@@ -25,9 +25,10 @@ from tqdm import tqdm
 from ss2d_env.io.atomic import atomic_write_text
 from ss2d_env.io.episodes import episode_paths, read_episode, replay_observations
 
+from ..base import COUNT_MAX
 from .checkpoint import save_checkpoint
 from .features import SCALE, features_from_replay, own_order, targets_from_truth
-from .models import ModelConfig, build_model
+from .models import MODEL_KINDS, ModelConfig, build_model
 
 __all__ = ["TrainConfig", "train", "game_tensors", "split_games"]
 
@@ -56,8 +57,8 @@ class TrainConfig:
     model: dict = field(default_factory=dict)  # ModelConfig overrides (e.g. PAPER_SIZES)
 
     def __post_init__(self) -> None:
-        if self.estimator not in ("dnn", "lstm", "joint"):
-            raise ValueError(f"--estimator must be dnn, lstm or joint, got {self.estimator!r}")
+        if self.estimator not in MODEL_KINDS:
+            raise ValueError(f"--estimator must be one of {', '.join(MODEL_KINDS)}, got {self.estimator!r}")
         if not 0.0 < self.val_fraction < 1.0:
             raise ValueError(f"val_fraction must be in (0, 1), got {self.val_fraction}")
         for name in ("epochs", "batch", "chunk", "patience"):
@@ -86,7 +87,7 @@ def game_tensors(path: Path, observers: list[int]) -> tuple[np.ndarray, np.ndarr
         xs.append(features_from_replay(rep["pos"][:, k], rep["vel"][:, k], rep["body"][:, k],
                                        rep["counts"][:, :, k], o))
         ys.append(targets_from_truth(ep.arrays["pos"], o))
-        m = rep["counts"][:, 0, k] < 1000
+        m = rep["counts"][:, 0, k] < COUNT_MAX
         m[:, o] = False
         ms.append(m[:, own_order(o)])
     return np.stack(xs, 1), np.stack(ys, 1), np.stack(ms, 1)

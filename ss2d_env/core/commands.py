@@ -14,7 +14,7 @@ import numpy as np
 from .fastmath import clip
 from .params import ServerParams
 
-__all__ = ["Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "dash_accel", "kick_accel",
+__all__ = ["turn_neck_to", "Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "dash_accel", "kick_accel",
            "turn_amount", "kickable", "catch_reach"]
 
 NONE, DASH, TURN, KICK, CATCH = 0, 1, 2, 3, 4
@@ -115,3 +115,13 @@ def kick_power_for(p: ServerParams, player_pos, body, ball_pos, ball_vel, target
     power = min(p.maxpower, float(np.hypot(*need)) / max(rate, 1e-6))
     direction = np.rad2deg(np.angle(np.exp(1j * (np.arctan2(need[1], need[0]) - body))))
     return power, direction
+
+
+def turn_neck_to(wanted_deg, neck_rad):
+    """The turn_neck moment [deg] that brings the neck to ``wanted_deg`` [deg, relative to the body].
+
+    ``neck_rad`` is the current neck angle [rad, relative to the body]; the moment is ``wanted -
+    current``; the server clips it to [minneckmoment, maxneckmoment] and the neck to
+    [minneckang, maxneckang].
+    """
+    return wanted_deg - np.rad2deg(neck_rad)

@@ -231,8 +231,8 @@ class TrackerState(NamedTuple):
     ``pos`` (K, 23, 2) last seen position [m]; ``vel`` (K, 23, 2) velocity [m/cycle];
     ``body`` (K, 23) body angle [rad]; ``dist_error`` (K, 23) half-width of the seen distance's
     interval [m]; ``counts`` (4, K, 23) int32 pos_count, seen_pos_count, vel_count, body_count
-    [cycles, capped at ``TrackRules.count_max`` = tracker.COUNT_MAX]; ``seen`` (K, 23) bool seen in this cycle's see; ``ident``
-    (K, 23) bool the last sighting showed the unum.
+    [cycles, capped at ``TrackRules.count_max`` = COUNT_MAX]; ``seen`` (K, 23) bool seen in this
+    cycle's see; ``ident`` (K, 23) bool the last sighting showed the unum.
     """
 
     pos: np.ndarray
@@ -245,10 +245,12 @@ class TrackerState(NamedTuple):
 
 
 class TrackRules(NamedTuple):
-    """Constants of the association: ``qstep`` (quantize_step of the seen distances),
-    ``gate_speed`` [m/cycle] (player_speed_max * (1 + player_rand)), ``team`` (23,) int64 side
-    of each slot (-1 ball, 0 left, 1 right), ``count_max`` (tracker.COUNT_MAX: the never-seen count), ``sequential``
-    (librcsc's message order; else the 'global' association).
+    """Constants of the association.
+
+    ``qstep`` (quantize_step of the seen distances), ``gate_speed`` [m/cycle] (player_speed_max *
+    (1 + player_rand)), ``team`` (23,) int64 side of each slot (-1 ball, 0 left, 1 right),
+    ``count_max`` (COUNT_MAX: the never-seen count), ``sequential`` (librcsc's message order;
+    else the 'global' association).
     """
 
     qstep: float
@@ -259,9 +261,10 @@ class TrackRules(NamedTuple):
 
 
 class TrackedObservers(NamedTuple):
-    """The K observers of a see as their trackers know them: tracker ``rows`` (K,) int64, object
-    ``index`` (K,) int64, believed ``pos`` (K, 2) [m] and ``vel`` (K, 2) [m/cycle] and head
-    direction ``face`` (K,) [rad] (body + neck), global frame.
+    """The K observers of a see as their trackers know them.
+
+    Tracker ``rows`` (K,) int64, object ``index`` (K,) int64, believed ``pos`` (K, 2) [m] and
+    ``vel`` (K, 2) [m/cycle] and head direction ``face`` (K,) [rad] (body + neck), global frame.
     """
 
     rows: np.ndarray
@@ -301,7 +304,8 @@ def track_update(observers, sightings, state, rules, slot_out):
     """
     observers, sightings = TrackedObservers(*observers), SightingArrays(*sightings)
     state, rules = TrackerState(*state), TrackRules(*rules)
-    rows, obs_idx, self_pos, self_vel, face = observers.rows, observers.index, observers.pos, observers.vel, observers.face
+    rows, obs_idx, self_pos = observers.rows, observers.index, observers.pos
+    self_vel, face = observers.vel, observers.face
     kind, dist, direction, dist_chg, dir_chg = (sightings.kind, sightings.dist, sightings.dir, sightings.dist_chg,
                                                 sightings.dir_chg)
     ident_in, chg_in, body_dir, team_in = sightings.ident, sightings.chg, sightings.body_dir, sightings.team

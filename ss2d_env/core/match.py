@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .belief_team import BeliefPlay
 from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
+from .constants import COUNT_MAX
 from .fastmath import clip
 from .fastmath import wrap_angle as _wrap
 from .field import BALL, N_OBJECTS, Field
@@ -20,11 +20,11 @@ from .params import ServerParams, coerce_config, register_config_type
 from .referee import Referee
 from .see_message import SeeBatch, see_full
 from .sense_body import COMMAND_COUNTERS, sense_body
-from .sensor import advance_see_counter, deg2rad
+from .sensor import advance_see_counter, deg2rad, half_cone_rad
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
 
-__all__ = ["MatchConfig", "Match", "object_names", "SENSOR_MODES", "sense_and_track"]
+__all__ = ["MatchConfig", "Match", "DecisionHook", "object_names", "SENSOR_MODES", "sense_and_track"]
 
 SENSOR_MODES = ("quantize", "gaussian")
 
@@ -47,8 +47,6 @@ class MatchConfig:
     landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
     self_localization: bool = False  # observers localise from flags (needs landmarks) instead of exact pose
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
-    belief_sides: tuple = ()  # "left"/"right": those players decide from their own world model
-    belief_estimator: str = "helios"  # the estimator the belief players run on their tracker slots
 
     def __post_init__(self) -> None:
         if isinstance(self.params, dict):
@@ -62,15 +60,6 @@ class MatchConfig:
             raise ValueError("MatchConfig.team_names must be two non-empty strings")
         if self.self_localization and not self.landmarks:
             raise ValueError("MatchConfig.self_localization needs landmarks=True (flags to localise from)")
-        object.__setattr__(self, "belief_sides", tuple(self.belief_sides))
-        if not set(self.belief_sides) <= {"left", "right"}:
-            raise ValueError(f"MatchConfig.belief_sides must hold 'left' and/or 'right', got {self.belief_sides!r}")
-        if self.belief_sides:
-            from estimators.base import REGISTRY
-
-            if self.belief_estimator not in REGISTRY or self.belief_estimator in ("dnn", "lstm", "joint"):
-                raise ValueError("MatchConfig.belief_estimator must be one of last_seen, helios, kalman, "
-                                 f"got {self.belief_estimator!r}")
         if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
             raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
 
@@ -80,12 +69,44 @@ class MatchConfig:
         return coerce_config(cls, config, **overrides)
 
 
+class DecisionHook:
+    """How some players decide, plugged into :class:`Match` (``decision_hook=``).
+
+    Without a hook every scripted player decides on the true state. A hook (for example
+    ``ss2d_env.envs.belief_team.BeliefPlay``: players decide on their own world model) is told
+    of each new game (:meth:`reset`) and of each cycle's senses (:meth:`after_sense`), may give
+    the ball distances the scripted looking uses (:meth:`ball_distance`) and may overwrite the
+    team commands (:meth:`decide`). The core knows nothing of estimators: the hook brings them.
+    """
+
+    def reset(self, match: Match) -> None:
+        """A new game starts (the field is at kick-off, before the first senses)."""
+
+    def after_sense(self, match: Match) -> None:
+        """This cycle's sees have reached the trackers."""
+
+    def ball_distance(self, match: Match) -> np.ndarray | None:
+        """(22,) ball distances [m] the scripted looking of players 1..22 follows (None: the true ones)."""
+        return None
+
+    def decide(self, match: Match, decide_fn, sign: np.ndarray, body: np.ndarray, kind: np.ndarray,
+               power: np.ndarray, direction: np.ndarray) -> None:
+        """Overwrite commands ``kind``/``power``/``direction`` (2, 11) in place (default: keep them).
+
+        ``decide_fn(ball, ball_vel, mates, mates_vel, body, opp)`` is the scripted team logic on
+        side-frame inputs with a leading side axis (2, ...); ``sign`` (2, 1, 1) mirrors the
+        global frame into each side's frame; ``body`` (2, 11) [rad] is in the side frames.
+        """
+
+
 class Match:
     """A running match. Call :meth:`reset` then :meth:`step` once per cycle."""
 
-    def __init__(self, config: MatchConfig | dict | None = None, *, seed: int | None = None) -> None:
+    def __init__(self, config: MatchConfig | dict | None = None, *, seed: int | None = None,
+                 decision_hook: DecisionHook | None = None) -> None:
         self.config = MatchConfig.coerce(config)
         self.params = self.config.params
+        self.hook = decision_hook
         self.reset(seed)
 
     # ------------------------------------------------------------------ lifecycle
@@ -110,13 +131,13 @@ class Match:
         self.tracker = Tracker(p, self.observers)
         self.self_estimate = np.full((N_OBJECTS, 2), np.nan)  # localised own positions (option)
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
-        self.last_see_cycle = np.full(N_OBJECTS, -1000, dtype=np.int64)  # cycle of each observer's latest see
+        self.last_see_cycle = np.full(N_OBJECTS, -COUNT_MAX, dtype=np.int64)  # cycle of each observer's latest see
         self.last_see: SeeBatch | None = None
         self.caught = False
         self.command_counts = np.zeros((N_OBJECTS, len(COMMAND_COUNTERS)), dtype=np.int64)
-        self.beliefs = (BeliefPlay(self, self.config.belief_sides, self.config.belief_estimator)
-                        if self.config.belief_sides else None)
         self._kick_off(0)
+        if self.hook is not None:
+            self.hook.reset(self)
         self._sense()
 
     @property
@@ -146,7 +167,7 @@ class Match:
         # the kicking side's nearest forward stands next to the ball
         taker = 1 + 11 * side + 9
         f.pos[taker] = (-0.5, 0.0) if side == 0 else (0.5, 0.0)
-        self.referee._restart("kick_off_" + "lr"[side], side)
+        self.referee.restart("kick_off_" + "lr"[side], side)
 
     # ------------------------------------------------------------------ one cycle
     def step(self, view: np.ndarray | None = None, neck: np.ndarray | None = None,
@@ -186,15 +207,17 @@ class Match:
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
                                      restart_side=restart, taker=taker,
                                      taker_may_kick=ref.may_take())
-        if self.beliefs is not None:
+        ball_dist = None
+        if self.hook is not None:
             def decide(b, bv, m, mv, bd, o):
                 return self.pair.decide(b, bv, m, mv, bd, o, self.rng, restart_side=restart, taker=taker,
                                         taker_may_kick=ref.may_take())
 
-            self.beliefs.decide(self, decide, sign, body, k, pw, di)
+            self.hook.decide(self, decide, sign, body, k, pw, di)
+            ball_dist = self.hook.ball_distance(self)
         kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
-        ball_dist = (np.hypot(*(f.pos[1:] - f.pos[BALL]).T) if self.beliefs is None
-                     else self.beliefs.ball_distance(self))
+        if ball_dist is None:
+            ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
         rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:])
         req_view[1:], neck_moment[1:] = rv, nm
         if view is not None:
@@ -208,7 +231,7 @@ class Match:
         if focus is not None:
             focus = np.asarray(focus, dtype=np.float64)
             ext = ~np.isnan(focus[:, 0])
-            half = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[np.where(req_view >= 0, req_view, self.view_width)])
+            half = half_cone_rad(np.where(req_view >= 0, req_view, self.view_width), p)
             self.focus_dist[ext] = clip(focus[ext, 0], 0.0, p.max_focus_dist)
             self.focus_dir[ext] = clip(deg2rad(focus[ext, 1]), -half[ext], half[ext])
         # change_view acts at once (the cone of the next see), the counter is not reset
@@ -220,7 +243,7 @@ class Match:
         cc[:, _TN] += neck_moment != 0.0
         self.view_width[change] = req_view[change]
         self.view_width[BALL] = 1
-        half_now = np.deg2rad(np.asarray((30.0, 60.0, 90.0))[self.view_width])
+        half_now = half_cone_rad(self.view_width, p)
         self.focus_dir = clip(self.focus_dir, -half_now, half_now)
         self._execute(kind, power, direction, neck_moment)
         ref.cycle += 1
@@ -283,8 +306,8 @@ class Match:
             landmarks=self.config.landmarks, self_localization=self.config.self_localization)
         if ok is not None:
             self.self_estimate[ok] = est[ok]
-        if self.beliefs is not None:
-            self.beliefs.update(self)
+        if self.hook is not None:
+            self.hook.after_sense(self)
 
     # ------------------------------------------------------------------ views
     def sense_body(self, index: int) -> dict:

@@ -70,20 +70,20 @@ class Referee:
                 scorer = 1 - side_of_goal
                 self.score[scorer] += 1
                 self.goal_events.append((self.cycle, scorer))
-                self._restart("kick_off_" + "lr"[side_of_goal], side_of_goal)
+                self.restart("kick_off_" + "lr"[side_of_goal], side_of_goal)
                 return "goal_" + "lr"[scorer]
             if self.last_touch == side_of_goal:  # the defenders touched last: corner
                 kicker = 1 - side_of_goal
-                self._restart("corner_kick_" + "lr"[kicker], kicker)
+                self.restart("corner_kick_" + "lr"[kicker], kicker)
                 pos[0] = (np.sign(bx) * (hx - 1.0), np.sign(by) * (hy - 1.0))
             else:
-                self._restart("goal_kick_" + "lr"[side_of_goal], side_of_goal)
+                self.restart("goal_kick_" + "lr"[side_of_goal], side_of_goal)
                 pos[0] = (np.sign(bx) * (hx - 5.5), np.sign(by) * 9.16)
             vel[0] = 0.0
             return self.play_mode
         if abs(by) > hy + p.ball_size:
             kicker = 1 - self.last_touch
-            self._restart("kick_in_" + "lr"[kicker], kicker)
+            self.restart("kick_in_" + "lr"[kicker], kicker)
             pos[0] = (np.clip(bx, -hx, hx), np.sign(by) * hy)
             vel[0] = 0.0
             return self.play_mode
@@ -91,7 +91,7 @@ class Referee:
 
     def goalie_catch(self, side: int, pos: np.ndarray, vel: np.ndarray, goalie: int) -> None:
         """A caught ball becomes a free kick of the goalie's side, ball at the goalie's feet."""
-        self._restart("free_kick_" + "lr"[side], side)
+        self.restart("free_kick_" + "lr"[side], side)
         ahead = 1.0 if side == 0 else -1.0
         pos[0] = pos[goalie] + (ahead * 0.7, 0.0)
         vel[0] = 0.0
@@ -120,7 +120,8 @@ class Referee:
             self.play_mode = "play_on"
             self.restart_side = None
 
-    def _restart(self, mode: str, side: int) -> None:
+    def restart(self, mode: str, side: int) -> None:
+        """Enter restart play mode ``mode`` (e.g. ``kick_off_l``) awarded to ``side`` (0 left, 1 right)."""
         self.play_mode = mode
         self.restart_side = side
         self.mode_cycles = 0

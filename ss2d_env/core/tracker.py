@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import kernels
+from .constants import COUNT_MAX
 from .kernels import TrackedObservers, TrackerState, TrackRules
 from .params import ServerParams
 from .see_message import SeeBatch
@@ -32,7 +33,7 @@ from .sensor import CLOSE
 __all__ = ["Tracker", "TrackerState", "TrackRules", "TrackedObservers", "unquantize_distance", "COUNT_MAX",
            "ASSOCIATIONS"]
 
-COUNT_MAX = 1000  # the counters' cap: a slot never seen has pos_count COUNT_MAX [cycles]
+# COUNT_MAX (the counters' cap: a slot never seen has pos_count COUNT_MAX [cycles]) is defined in constants.py
 N_OBJECTS = 23
 ASSOCIATIONS = ("global", "sequential")
 _TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
@@ -118,8 +119,10 @@ class Tracker:
 
     @property
     def last_assignment(self):
-        """Diagnostics of the latest update: (rows (K,), slot (K, 23) per (see row, message column),
-        -1 for none; anonymous (K, 23) bool, the sightings that were associated), or None.
+        """Diagnostics of the latest update, or None.
+
+        (rows (K,), slot (K, 23) per (see row, message column), -1 for none; anonymous (K, 23)
+        bool, the sightings that were associated).
         """
         last = self._last_assignment
         if last is not None and len(last) == 4:  # from the compiled path: build the mask now

@@ -1,7 +1,7 @@
 """Teams that play on their beliefs: each player decides from its own world model.
 
-With ``MatchConfig.belief_sides`` a side's 11 players no longer see the true state when they
-decide: each runs an estimator (``MatchConfig.belief_estimator``, default ``helios``) on its own
+With ``Match(..., decision_hook=BeliefPlay(("left",)))`` (or ``EnvConfig.belief_sides``) a side's
+11 players no longer see the true state when they decide: each runs an estimator (default ``helios``) on its own
 tracker slots (what it has seen, with pos_count) and the scripted team logic is evaluated once
 per player on that player's believed ball, team-mates and opponents (its own pose is exact, as
 for the observers). The looking of scripted players also follows the believed ball distance. So
@@ -16,44 +16,49 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BeliefPlay", "tracker_observation"]
+from estimators.base import Observation, check_online_estimator, make_estimator
+
+from ..core.match import DecisionHook
+
+__all__ = ["BeliefPlay", "SIDES"]
 
 SIDES = {"left": 0, "right": 1}
 
 
-def tracker_observation(match, agent: int):
-    """The estimator input (``estimators.base.Observation``) of object ``agent`` (1..22) now."""
-    from estimators.base import Observation
+class BeliefPlay(DecisionHook):
+    """The match's decision hook for belief sides: estimators of their players, per-player decisions.
 
-    tr, row = match.tracker, agent - 1
-    return Observation.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
-                                   tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
-                                   view_width=int(match.view_width[agent]),
-                                   face=float(match.field.body[agent] + match.field.neck[agent]),
-                                   dist_error=tr.dist_error[row])
+    Args:
+        sides: "left" and/or "right": the sides whose players decide on their beliefs.
+        estimator: what each of those players estimates with (an estimator that needs no
+            checkpoint: ``last_seen``, ``helios``, ``kalman`` ...).
+    """
 
-
-class BeliefPlay:
-    """Estimators of the belief sides' players and their per-player decisions."""
-
-    def __init__(self, match, sides: tuple[str, ...], estimator: str) -> None:
-        from estimators.base import make_estimator
-
+    def __init__(self, sides: tuple[str, ...] = ("left",), estimator: str = "helios") -> None:
+        sides = tuple(sides)
+        if not sides or not set(sides) <= set(SIDES):
+            raise ValueError(f"belief_sides must hold 'left' and/or 'right', got {sides!r}")
+        check_online_estimator(estimator, "belief_estimator")
+        self.side_names, self.estimator = sides, estimator
         self.sides = sorted({SIDES[s] for s in sides})
         self.agents = [1 + 11 * s + i for s in self.sides for i in range(11)]
-        self.est = {a: make_estimator(estimator) for a in self.agents}
+
+    def reset(self, match) -> None:
+        """New game: a fresh estimator per belief player; nothing believed yet."""
+        self.est = {a: make_estimator(self.estimator) for a in self.agents}
         for e in self.est.values():
             e.reset(params=match.params)
         self.pos = np.zeros((23, 23, 2))  # believed positions [observer, object] (global frame, m)
         self.vel = np.zeros((23, 23, 2))
 
-    def update(self, match) -> None:
+    def after_sense(self, match) -> None:
         """Feed this cycle's tracker slots to every belief player's estimator."""
         for a in self.agents:
             e = self.est[a]
-            e.update(tracker_observation(match, a))
+            e.update(Observation.from_match(match, a))
             w = e.predict()
-            self.pos[a], self.vel[a] = w.pos, w.vel
+            # never-seen objects (NaN): the player assumes them at the centre spot, at rest
+            self.pos[a], self.vel[a] = np.nan_to_num(w.pos), np.nan_to_num(w.vel)
             self.pos[a, a], self.vel[a, a] = match.field.pos[a], match.field.vel[a]  # its own pose is exact
 
     def ball_distance(self, match) -> np.ndarray:

@@ -5,7 +5,7 @@ Observation of one agent (float32, DESIGN.md section 6), global rcssserver frame
 agent knows its see timing, and where the neck points matters only in a see cycle) then 23
 object rows (``OBJECT_FEATURES``) in the order
 ball, left_1..11, right_1..11. Believed values are the tracker's last sightings; a never-seen
-object has zeros with ``pos_count = 1000`` and ``known = 0`` (missing is flagged, not faked).
+object has zeros with ``pos_count = COUNT_MAX`` (1000) and ``known = 0`` (missing is flagged, not faked).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.constants import COUNT_MAX
 from ..core.match import Match, MatchConfig
 from ..core.params import coerce_config, register_config_type
 
@@ -27,7 +28,7 @@ OBJECT_FEATURES = ("x", "y", "vx", "vy", "body", "pos_count", "vel_count", "body
 OBS_SIZE = len(SELF_FEATURES) + 23 * len(OBJECT_FEATURES)
 
 _SELF_HI = np.array([60, 40, 3, 3, np.pi, np.pi / 2, 1, 1, 1, 1, 3, 1, 1], dtype=np.float32)
-_OBJ_HI = np.array([200, 200, 10, 10, np.pi, 1000, 1000, 1000, 1, 1, 1], dtype=np.float32)
+_OBJ_HI = np.array([200, 200, 10, 10, np.pi, COUNT_MAX, COUNT_MAX, COUNT_MAX, 1, 1, 1], dtype=np.float32)
 
 
 def obs_bounds() -> tuple[np.ndarray, np.ndarray]:
@@ -71,6 +72,8 @@ class EnvConfig:
     near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
     estimator: str = "helios"  # whose error the reward measures: helios (librcsc-like), kalman, last_seen
     parallel_agents: str = "all"  # PettingZoo env: "all" 22 players are agents, or one team ("left"/"right")
+    belief_sides: tuple = ()  # "left"/"right": those players decide on their own world model (BeliefPlay)
+    belief_estimator: str = "helios"  # what the belief players estimate with (no checkpoint needed)
 
     def __post_init__(self) -> None:
         if isinstance(self.match, dict):
@@ -87,15 +90,27 @@ class EnvConfig:
             raise ValueError("EnvConfig.ball_weight must be a finite number >= 0")
         if not (self.near_ball_sigma > 0 and np.isfinite(self.near_ball_sigma)):
             raise ValueError("EnvConfig.near_ball_sigma must be a finite number > 0")
-        from estimators.base import REGISTRY
+        from estimators.base import check_online_estimator
 
-        if self.estimator not in REGISTRY or self.estimator in ("dnn", "lstm", "joint"):
-            raise ValueError(f"EnvConfig.estimator must be one of last_seen, helios, kalman, got {self.estimator!r}")
+        check_online_estimator(self.estimator, "EnvConfig.estimator")
+        object.__setattr__(self, "belief_sides", tuple(self.belief_sides))
+        if not set(self.belief_sides) <= {"left", "right"}:
+            raise ValueError(f"EnvConfig.belief_sides must hold 'left' and/or 'right', got {self.belief_sides!r}")
+        check_online_estimator(self.belief_estimator, "EnvConfig.belief_estimator")
 
     @classmethod
     def coerce(cls, config=None, **overrides) -> EnvConfig:
         """From an EnvConfig, a Mapping (spec JSON) or None, plus keyword overrides."""
         return coerce_config(cls, config, **overrides)
+
+    def new_match(self) -> Match:
+        """The env's match (seeded later by ``reset``), with the belief sides' decision hook if any."""
+        hook = None
+        if self.belief_sides:
+            from .belief_team import BeliefPlay
+
+            hook = BeliefPlay(self.belief_sides, self.belief_estimator)
+        return Match(self.match, seed=None, decision_hook=hook)
 
 
 def observe(match: Match, agent: int) -> np.ndarray:
@@ -108,11 +123,11 @@ def observe(match: Match, agent: int) -> np.ndarray:
                     min(match.cycle - match.last_see_cycle[agent], 3),
                     f.stamina[agent] / match.params.stamina_max, match.cycle / match.end_cycle],
                    dtype=np.float64)
-    known = tr.pos_count[row] < 1000
+    known = tr.pos_count[row] < COUNT_MAX
     objs = np.zeros((23, len(OBJECT_FEATURES)))
     objs[:, 0:2] = np.where(known[:, None], tr.pos[row], 0.0)
-    objs[:, 2:4] = np.where((tr.vel_count[row] < 1000)[:, None], tr.vel[row], 0.0)
-    objs[:, 4] = np.where(tr.body_count[row] < 1000, tr.body[row], 0.0)
+    objs[:, 2:4] = np.where((tr.vel_count[row] < COUNT_MAX)[:, None], tr.vel[row], 0.0)
+    objs[:, 4] = np.where(tr.body_count[row] < COUNT_MAX, tr.body[row], 0.0)
     objs[:, 5] = tr.pos_count[row]
     objs[:, 6] = tr.vel_count[row]
     objs[:, 7] = tr.body_count[row]
@@ -134,7 +149,8 @@ def weighted_error(match: Match, agent: int, believed: np.ndarray, cfg: EnvConfi
     true distance to the ball; the agent itself is excluded (its pose is exact).
     """
     truth = match.field.pos
-    err = np.hypot(*(believed - truth).T)
+    # a missing (NaN, never seen) estimate counts as a guess at the centre spot
+    err = np.hypot(*(np.nan_to_num(believed) - truth).T)
     d_ball = np.hypot(*(truth - truth[0]).T)
     w = np.exp(-(d_ball ** 2) / (2.0 * cfg.near_ball_sigma ** 2))
     w[0] = cfg.ball_weight
@@ -159,13 +175,13 @@ class BeliefReward:
 
     def believed(self, match: Match, agent: int) -> np.ndarray:
         """Update the agent's estimator with this cycle's slots; its positions (23, 2) [m]."""
-        from ..core.belief_team import tracker_observation
+        from estimators.base import Observation
 
         tr, row = match.tracker, agent - 1
         if self.fast_last_seen:  # the same positions as estimators.last_seen, without the object churn
-            return np.where((tr.pos_count[row] < 1000)[:, None], tr.pos[row], 0.0)
+            return np.where((tr.pos_count[row] < COUNT_MAX)[:, None], tr.pos[row], np.nan)
         e = self.est[agent]
-        e.update(tracker_observation(match, agent))
+        e.update(Observation.from_match(match, agent))
         return e.predict().pos
 
 

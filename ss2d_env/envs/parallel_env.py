@@ -10,6 +10,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 
+from ..core.commands import turn_neck_to
 from ..core.match import Match
 from .common import OBS_SIZE, BeliefReward, EnvConfig, agent_index, agent_names, obs_bounds, observe, weighted_error
 
@@ -69,7 +70,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         if seed is not None:
             self._seed_rng = np.random.default_rng(seed)
         rng = np.random.default_rng(self._seed_rng.integers(2**63))
-        self.match = Match(self.config.match, seed=None)
+        self.match = self.config.new_match()
         self.match.reset(rng=rng)
         self._belief.reset(self.match)
         self.agents = list(self.possible_agents)
@@ -104,7 +105,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
             if n.shape != (1,) or not np.isfinite(n[0]) or not -90.0 <= n[0] <= 90.0:
                 raise ValueError(f"{agent}: neck must be one finite angle in [-90, 90] deg, got {act['neck']!r}")
             view[i] = int(w.reshape(-1)[0])
-            neck[i] = n[0] - np.rad2deg(self.match.field.neck[i])
+            neck[i] = turn_neck_to(n[0], self.match.field.neck[i])
         return view, neck, (focus if self.config.focus_bins else None)
 
     def step(self, actions: dict):

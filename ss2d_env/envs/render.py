@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..core.constants import COUNT_MAX
 from ..core.match import Match
+from ..core.sensor import half_cone_rad
 
 __all__ = ["FieldRenderer", "draw_match"]
 
@@ -43,7 +47,7 @@ def draw_match(ax, match: Match, agent: int, *, all_cones: bool = False) -> None
     f = match.field
     cones = range(1, 23) if all_cones else [agent]
     for i in cones:
-        half = (30.0, 60.0, 90.0)[int(match.view_width[i])]
+        half = math.degrees(half_cone_rad(int(match.view_width[i]), match.params))
         head = np.rad2deg(f.body[i] + f.neck[i])
         ax.add_patch(Wedge(tuple(f.pos[i]), 40.0 if i == agent else 12.0, head - half, head + half,
                            fc="yellow", alpha=0.18 if i == agent else 0.05, ec="none"))
@@ -53,7 +57,7 @@ def draw_match(ax, match: Match, agent: int, *, all_cones: bool = False) -> None
     ax.scatter([f.pos[agent, 0]], [f.pos[agent, 1]], s=120, facecolors="none", ec="cyan", lw=2, zorder=5)
     tr = match.tracker
     row = agent - 1
-    known = tr.pos_count[row] < 1000
+    known = tr.pos_count[row] < COUNT_MAX
     known[agent] = False
     bp = tr.pos[row][known]
     ax.scatter(bp[:, 0], bp[:, 1], s=30, marker="x", c="cyan", zorder=6, label=f"believed by {agent}")

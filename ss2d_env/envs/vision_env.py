@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..core.commands import turn_neck_to
 from ..core.match import Match
 from .common import (
     OBS_SIZE,
@@ -95,7 +96,7 @@ class SS2DVisionEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start a new match (a fresh pymunk space) seeded from ``np_random``."""
         super().reset(seed=seed)
-        self.match = Match(self.config.match, seed=None)
+        self.match = self.config.new_match()
         self.match.reset(rng=self.np_random)
         self._belief.reset(self.match)
         return observe(self.match, self._agent), self._info()
@@ -133,7 +134,7 @@ class SS2DVisionEnv(gym.Env):
         view[self._agent] = width
         neck = np.full(23, np.nan)
         if not np.isnan(neck_target):
-            neck[self._agent] = neck_target - np.rad2deg(self.match.field.neck[self._agent])
+            neck[self._agent] = turn_neck_to(neck_target, self.match.field.neck[self._agent])
         focus = None
         if not np.isnan(focus_dist):
             focus = np.full((23, 2), np.nan)

@@ -625,13 +625,14 @@ def episode_frames(episode) -> Iterator[RcgFrame]:
     Stamina is not recorded either (8000 1 1 130600).
     """
     from ..core.referee import PLAY_MODES
+    from ..core.sensor import VIEW_CONE_DEG
 
     a = episode.arrays
     meta = getattr(episode, "meta", {}) or {}
     ids = np.zeros(22)
     if meta.get("player_type_ids") is not None and len(meta["player_type_ids"]) == 22:
         ids = np.asarray(meta["player_type_ids"], float)
-    width_deg = np.array([60.0, 120.0, 180.0])
+    width_deg = np.array(VIEW_CONE_DEG)
     counts = np.zeros((22, len(COUNT_FIELDS)), np.int64)
     ci = {name: k for k, name in enumerate(COUNT_FIELDS)}
     for t in range(1, len(a["pos"])):

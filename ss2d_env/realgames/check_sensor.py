@@ -12,41 +12,21 @@ log-rounded probe frames (docs/sensor.md).
 
 from __future__ import annotations
 
-import csv
-import gzip
-import io
-from collections import Counter, defaultdict
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
-from .core.params import ServerParams
-from .core.see_message import message_objects, see_full
-from .core.sensor import deg2rad
-from .io.rcg import PLAYER_FIELDS, read_rcg
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.see_message import message_objects, see_full
+from ss2d_env.core.sensor import VIEW_CONE_DEG, deg2rad
+from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
+from ss2d_env.realgames.game_dir import load_see_csv, rcg_path
 
 __all__ = ["check_sensor", "load_see_csv"]
 
 _F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
-_WIDTH = {60.0: 0, 120.0: 1, 180.0: 2}
-
-
-def load_see_csv(path) -> dict[int, list[dict]]:
-    """Rows of a see CSV grouped by frame (frames >= 0), in message order."""
-    out: dict[int, list[dict]] = defaultdict(list)
-    with io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            f = int(row["frame"])
-            if f >= 0:
-                out[f].append(row)
-    return out
-
-
-def _rcg_path(game_dir: Path) -> Path:
-    for name in ("raw/game.rcg.gz", "raw/game.rcg", "game.rcg.gz", "game.rcg"):
-        if (game_dir / name).exists():
-            return game_dir / name
-    raise FileNotFoundError(f"no game log (raw/game.rcg[.gz]) in {game_dir}")
+_WIDTH = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged view width [deg] -> 0/1/2
 
 
 def _num(v: str):
@@ -56,7 +36,7 @@ def _num(v: str):
 def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0, max_frames: int | None = None) -> dict:
     """Token match fractions of the project's sensor against the recorded see messages."""
     game_dir = Path(game_dir)
-    header, frames = read_rcg(_rcg_path(game_dir))
+    header, frames = read_rcg(rcg_path(game_dir))
     teams = header.teams
     frame_list = []
     for fr in frames:

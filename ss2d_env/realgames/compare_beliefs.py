@@ -23,24 +23,22 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import Observation
-
-from .benchmark import DIST_BUCKETS, POS_BUCKETS, _make, bucket_table, format_summary
-from .core.params import ServerParams
-from .core.see_message import SeeBatch
-from .core.sensor import CLOSE, SEEN, Sightings
-from .core.tracker import Tracker
-from .io.atomic import atomic_write_text
-from .io.rcg import PLAYER_FIELDS, read_rcg
-from .rcg_replay import _rcg_path, load_see_csv
+from estimators.base import Observation, estimator_with_checkpoints
+from ss2d_env.core.constants import object_index
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.see_message import SeeBatch
+from ss2d_env.core.sensor import CLOSE, SEEN, VIEW_CONE_DEG, Sightings
+from ss2d_env.core.tracker import Tracker
+from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
+from ss2d_env.realgames.game_dir import load_see_csv, rcg_path
+from ss2d_env.study.accuracy import DIST_BUCKETS, POS_BUCKETS, bucket_table, format_summary
+from ss2d_env.study.evaluate import position_errors
 
 __all__ = ["compare_beliefs", "sightings_from_rows"]
 
 _F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
-
-
-def _index(side: str, unum: int) -> int:
-    return unum + (0 if side == "l" else 11)
+_WIDTH = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged view width [deg] -> 0/1/2
 
 
 def _f(v: str) -> float:
@@ -64,7 +62,7 @@ def sightings_from_rows(rows: list[dict], observer: int) -> Sightings:
         if obj in ("ball", "ball_close"):
             j = 0
         elif int(r["target_unum"] or 0) > 0 and r["target_side"]:
-            j = _index(r["target_side"], int(r["target_unum"]))
+            j = object_index(r["target_side"], int(r["target_unum"]))
         else:
             pending.append(r)
             continue
@@ -104,7 +102,7 @@ def _beliefs(path) -> dict[int, list[tuple[int, float, float, int]]]:
             f = int(r["frame"])
             if f < 0 or r["kind"] not in ("ball", "t", "o"):
                 continue
-            j = 0 if r["kind"] == "ball" else _index(r["target_side"], int(r["target_unum"]))
+            j = 0 if r["kind"] == "ball" else object_index(r["target_side"], int(r["target_unum"]))
             out[f].append((j, float(r["x"]), float(r["y"]), int(r["pos_count"])))
     return out
 
@@ -119,7 +117,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     game_dir, out = Path(game_dir), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    _, frames = read_rcg(_rcg_path(game_dir))
+    _, frames = read_rcg(rcg_path(game_dir))
     frames = list(frames)
     params = ServerParams()
     cols = {n: [] for n in ("target", "pos_count", "distance")}
@@ -128,14 +126,14 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     steps = 0
     for name in observers:
         side, unum = name.split("_")
-        me = _index(side, int(unum))
+        me = object_index(side, int(unum))
         see_path, belief_path = game_dir / f"see_{name}.csv.gz", game_dir / f"belief_{name}.csv.gz"
         for p in (see_path, belief_path):
             if not p.exists():
                 raise FileNotFoundError(f"{p} not found (observers must have see_ and belief_ files)")
         sees, beliefs = load_see_csv(see_path), _beliefs(belief_path)
         tracker = Tracker(params, np.array([me]))
-        ests = {n: _make(n, checkpoint_dir) for n in estimators}
+        ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
         for e in ests.values():
             e.reset(params=params)
         for f, fr in enumerate(tqdm(frames, desc=f"observer {name}", unit="frame", disable=not progress)):
@@ -153,7 +151,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             if saw:
                 batch = SeeBatch(None, sightings_from_rows(sees[f], me), None, np.array([me]))
                 tracker.update(batch, pos[[me]], vel[[me]], np.array([face]))
-            width = {60.0: 0, 120.0: 1, 180.0: 2}.get(float(fr.players[me - 1, _F["view_width"]]), 1)
+            width = _WIDTH.get(float(fr.players[me - 1, _F["view_width"]]), 1)
             obs = Observation.from_arrays(f, me, tracker.pos[0], tracker.vel[0], tracker.body[0], tracker.counts[:, 0],
                                           tracker.seen[0], tracker.ident[0], saw=saw, view_width=width, face=face,
                                           dist_error=tracker.dist_error[0])
@@ -176,7 +174,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             cols["distance"].append(np.hypot(*(pos[j] - pos[me]).T))
             errors["real_helios"].append(np.hypot(*(real - pos[j]).T))
             for n in estimators:
-                errors[n].append(np.hypot(*(preds[n][j] - pos[j]).T))
+                errors[n].append(position_errors(preds[n][j], pos[j]))
     a = {k: np.concatenate(v) for k, v in cols.items()}
     e = {k: np.concatenate(v) for k, v in errors.items()}
 

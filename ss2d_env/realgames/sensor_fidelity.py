@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .core.params import ServerParams
-from .core.see_message import message_objects, see_full, token_text
-from .core.sensor import VIEW_WIDTHS, deg2rad, omission_probability
-from .io.atomic import atomic_write_text
+from ss2d_env.core.constants import object_index
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.see_message import message_objects, see_full, token_text
+from ss2d_env.core.sensor import VIEW_WIDTHS, deg2rad, omission_probability
+from ss2d_env.io.atomic import atomic_write_text
 
 __all__ = ["read_records", "predict_records", "predict_file", "score_records", "FidelityReport",
            "parse_raw_see"]
@@ -70,10 +71,6 @@ def _check_record(rec: dict, where: str) -> None:
         raise ValueError(f"{where}: truth must hold the ball and 22 players")
 
 
-def _player_index(side: str, unum: int) -> int:
-    return (0 if side == "l" else 11) + int(unum)
-
-
 def _arrays(records: list[dict]):
     r = len(records)
     pos = np.zeros((r, 23, 2))
@@ -89,13 +86,13 @@ def _arrays(records: list[dict]):
         pos[i, 0] = b["x"], b["y"]
         vel[i, 0] = b["vx"], b["vy"]
         for p in rec["truth"]["players"]:
-            j = _player_index(p["side"], p["unum"])
+            j = object_index(p["side"], int(p["unum"]))
             pos[i, j] = p["x"], p["y"]
             vel[i, j] = p["vx"], p["vy"]
             body[i, j] = deg2rad(p["body_deg"])
             neck[i, j] = p["neck_rad"]
         o = rec["observer"]
-        obs[i] = _player_index(o["side"], o["unum"])
+        obs[i] = object_index(o["side"], int(o["unum"]))
         st = rec["observer_state"]
         # the observer's own state as recorded (identical to its truth row)
         pos[i, obs[i]] = st["x"], st["y"]
@@ -242,7 +239,7 @@ def _true_distances(rec: dict) -> dict[int, float]:
     st = rec["observer_state"]
     out = {0: math.hypot(rec["truth"]["ball"]["x"] - st["x"], rec["truth"]["ball"]["y"] - st["y"])}
     for p in rec["truth"]["players"]:
-        out[_player_index(p["side"], p["unum"])] = math.hypot(p["x"] - st["x"], p["y"] - st["y"])
+        out[object_index(p["side"], int(p["unum"]))] = math.hypot(p["x"] - st["x"], p["y"] - st["y"])
     return out
 
 

@@ -17,18 +17,16 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import make_estimator
+from estimators.base import estimator_with_checkpoints
+from ss2d_env.io.atomic import atomic_write, atomic_write_text
+from ss2d_env.io.episodes import episode_paths, read_episode
+from ss2d_env.study.evaluate import ErrorRows, evaluate_episode
 
-from .evaluation import ErrorRows, evaluate_episode
-from .io.atomic import atomic_write, atomic_write_text
-from .io.episodes import episode_paths, read_episode
-
-__all__ = ["POS_BUCKETS", "DIST_BUCKETS", "bucket_table", "run_benchmark", "LEARNED"]
+__all__ = ["POS_BUCKETS", "DIST_BUCKETS", "bucket_table", "run_benchmark", "format_summary"]
 
 POS_BUCKETS = (("0", 0, 0), ("1", 1, 1), ("2", 2, 2), ("3", 3, 3), ("4", 4, 4), ("5", 5, 5), ("6-10", 6, 10),
                (">10", 11, 10**9))
 DIST_BUCKETS = (("0-10", 0.0, 10.0), ("10-20", 10.0, 20.0), ("20-40", 20.0, 40.0), (">40", 40.0, np.inf))
-LEARNED = ("dnn", "lstm", "joint")
 
 
 def _stats(e: np.ndarray) -> dict:
@@ -124,14 +122,6 @@ def _save_fig(fig, path: Path) -> None:
     atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
 
 
-def _make(name: str, checkpoint_dir: str | None):
-    if name in LEARNED:
-        if not checkpoint_dir:
-            raise ValueError(f"estimator {name!r} needs --checkpoint-dir with {name}.safetensors")
-        return make_estimator(name, checkpoint=os.path.join(checkpoint_dir, name))
-    return make_estimator(name)
-
-
 def run_benchmark(data: str | os.PathLike[str], estimators: list[str], out: str | os.PathLike[str], *,
                   checkpoint_dir: str | None = None, observers: list[int] | None = None, max_games: int | None = None,
                   min_n: int = 30, pair: tuple[int, int] = (9, 5), seed: int = 0, progress: bool = True) -> dict:
@@ -146,7 +136,7 @@ def run_benchmark(data: str | os.PathLike[str], estimators: list[str], out: str 
     if not paths:
         raise ValueError(f"no complete episodes in {data} (run `ss2d generate` first)")
     observers = observers or [pair[0]]
-    ests = {n: _make(n, checkpoint_dir) for n in estimators}
+    ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
     rows = ErrorRows()
     t0 = time.perf_counter()
     for gi, p in enumerate(tqdm(paths, desc="benchmark", unit="game", disable=not progress)):

@@ -14,11 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from estimators.base import Estimator, Observation
+from ss2d_env.core.constants import COUNT_MAX
+from ss2d_env.core.referee import PLAY_MODES
+from ss2d_env.io.episodes import Episode, replay_observations
 
-from .core.referee import PLAY_MODES
-from .io.episodes import Episode, replay_observations
-
-__all__ = ["ErrorRows", "observations", "evaluate_episode"]
+__all__ = ["position_errors", "ErrorRows", "observations", "evaluate_episode"]
 
 _PLAY_ON = PLAY_MODES.index("play_on")
 
@@ -42,6 +42,15 @@ class ErrorRows:
                for k in ("target", "observer", "pos_count", "distance", "game")}
         out["errors"] = {k: np.concatenate(v) for k, v in self.errors.items()}
         return out
+
+
+def position_errors(pred: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Euclidean errors [m] of estimated positions (n, 2) against the truth (n, 2).
+
+    A missing estimate (NaN: the estimator knows nothing of an object the observer has seen)
+    is scored as a guess at the centre spot (0, 0), so that it costs what knowing nothing costs.
+    """
+    return np.hypot(*(np.nan_to_num(pred, nan=0.0) - truth).T)
 
 
 def observations(episode: Episode, observer: int, rep: dict | None = None, k: int = 0):
@@ -81,7 +90,7 @@ def evaluate_episode(episode: Episode, estimators: dict[str, Estimator], observe
             rows.steps += 1
             if a["play_mode"][t] != _PLAY_ON:
                 continue
-            sel = obs.pos_count < 1000
+            sel = obs.pos_count < COUNT_MAX
             sel[obs_index] = False
             j = np.nonzero(sel)[0]
             if len(j) == 0:
@@ -89,7 +98,7 @@ def evaluate_episode(episode: Episode, estimators: dict[str, Estimator], observe
             keep_t.append(np.full(len(j), t))
             keep_j.append(j)
             for name in estimators:
-                errs[name].append(np.hypot(*(preds[name][j] - truth[t, j]).T))
+                errs[name].append(position_errors(preds[name][j], truth[t, j]))
         if not keep_j:
             continue
         tt = np.concatenate(keep_t)

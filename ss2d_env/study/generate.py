@@ -17,17 +17,17 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .core.match import MatchConfig
-from .core.teams.scripted import STYLES
-from .io.atomic import atomic_write_text
-from .io.episodes import record_game, write_episode
+from ss2d_env.core.match import MatchConfig
+from ss2d_env.core.teams.scripted import STYLES
+from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.io.episodes import record_game, write_episode
 
 __all__ = ["game_seed", "generate", "parse_teams", "generate_from_rcg"]
 
 
 def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed: int = 0) -> dict:
     """Episodes from every ``*.rcg`` / ``*.rcg.gz`` below ``folder`` (real games); written atomically."""
-    from .io.rcg import rcg_episodes
+    from ss2d_env.io.rcg import rcg_episodes
 
     folder, out = Path(folder), Path(out)
     logs = sorted([*folder.rglob("*.rcg"), *folder.rglob("*.rcg.gz")])

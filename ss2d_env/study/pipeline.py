@@ -16,14 +16,14 @@ import json
 import time
 from pathlib import Path
 
-from .benchmark import format_summary, run_benchmark
-from .datagen import generate
-from .io.atomic import atomic_write_text
+from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.study.accuracy import format_summary, run_benchmark
+from ss2d_env.study.generate import generate
 
 __all__ = ["run_pipeline"]
 
-ESTIMATORS = ["last_seen", "helios", "kalman", "dnn", "lstm", "joint"]
-SMALL_MODELS = {"dnn": {}, "lstm": {}, "joint": {"d_model": 48, "heads": 4, "layers": 2}}
+SMALL_MODELS = {"dnn": {}, "lstm": {}, "joint": {"d_model": 48, "heads": 4, "layers": 2}}  # trained, small sizes
+ESTIMATORS = ["last_seen", "helios", "kalman", *SMALL_MODELS]
 
 
 def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games: int = 2, cycles: int = 3000,
@@ -46,7 +46,7 @@ def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games
     timings["generate_s"] = round(time.perf_counter() - t0, 1)
     ck = out / "checkpoints"
     trained = {}
-    for kind in ("dnn", "lstm", "joint"):
+    for kind in SMALL_MODELS:
         t1 = time.perf_counter()
         cfg = TrainConfig(estimator=kind, data=str(data["train"]), out=str(ck / kind), epochs=epochs, seed=seed,
                           model=SMALL_MODELS[kind], sample_every=4 if kind == "joint" else 1,

@@ -14,8 +14,8 @@ import os
 import numpy as np
 from tqdm import tqdm
 
-from .core.match import Match, MatchConfig
-from .io.atomic import atomic_write_text
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.io.atomic import atomic_write_text
 
 __all__ = ["run_demo"]
 
@@ -64,7 +64,7 @@ def run_demo(cycles: int = 1000, seed: int = 0, out: str = "out/demo", observer:
     os.makedirs(out, exist_ok=True)
     atomic_write_text(os.path.join(out, "stats.json"), json.dumps(stats, indent=2))
     try:
-        from .envs.render import FieldRenderer
+        from ss2d_env.envs.render import FieldRenderer
 
         r = FieldRenderer()
         frame = r.draw(match, observer)

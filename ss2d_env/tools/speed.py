@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from .core.match import Match, MatchConfig
+from ss2d_env.core.match import Match, MatchConfig
 
 __all__ = ["bench_env"]
 
@@ -15,7 +15,7 @@ def bench_env(cycles: int = 3000, seed: int = 0) -> dict:
     """Measure full-game cycles/s (22 observers sensing + tracking), gym and PettingZoo steps/s."""
     import gymnasium as gym
 
-    from . import parallel_env
+    from ss2d_env import parallel_env
 
     match = Match(MatchConfig(max_cycles=cycles), seed=seed)
     t0 = time.perf_counter()

@@ -17,14 +17,14 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import make_estimator
-
-from .benchmark import POS_BUCKETS
-from .core.belief_team import tracker_observation
-from .core.match import Match, MatchConfig
-from .envs.common import EnvConfig, weighted_error
-from .io.atomic import atomic_write, atomic_write_text
-from .policies import look_commands, make_policy
+from estimators.base import Observation, make_estimator
+from ss2d_env.core.constants import COUNT_MAX
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.envs.common import EnvConfig, weighted_error
+from ss2d_env.io.atomic import atomic_write, atomic_write_text
+from ss2d_env.study.accuracy import POS_BUCKETS
+from ss2d_env.study.evaluate import position_errors
+from ss2d_env.view.policies import look_commands, make_policy
 
 __all__ = ["evaluate_policies"]
 
@@ -35,19 +35,20 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
     estimator.reset(params=match.params)
     errs, pcs, kinds, widths, weighted = [], [], [], np.zeros(3), []
     reward_cfg = EnvConfig()
+    estimator.update(Observation.from_match(match, agent))  # the kick-off senses (cycle 0)
     while not match.done:
         width, neck = policy.act(match, agent)
         view, neck_cmd = look_commands(match, {agent: (width, neck)})
         match.step(view=view, neck=neck_cmd)
-        obs = tracker_observation(match, agent)
+        obs = Observation.from_match(match, agent)
         estimator.update(obs)
         pred = estimator.predict().pos
         weighted.append(weighted_error(match, agent, pred, reward_cfg))
         widths[int(match.view_width[agent])] += 1
-        sel = obs.pos_count < 1000
+        sel = obs.pos_count < COUNT_MAX
         sel[agent] = False
         j = np.nonzero(sel)[0]
-        errs.append(np.hypot(*(pred[j] - match.field.pos[j]).T))
+        errs.append(position_errors(pred[j], match.field.pos[j]))
         pcs.append(obs.pos_count[j])
         kinds.append(j)
     side = 0 if agent <= 11 else 1

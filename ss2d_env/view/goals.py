@@ -1,6 +1,6 @@
 """``ss2d view goals``: does looking change the score? Belief teams against a true-state team.
 
-The left team plays on its beliefs (``MatchConfig.belief_sides=("left",)``: every player decides
+The left team plays on its beliefs (``decision_hook=BeliefPlay(("left",))``: every player decides
 from its own tracker + estimator) and all 11 of its players look with one view policy; the
 right team decides from the true state. Both sides play the same scripted style, so the
 true-state condition (both sides on the truth) is the even reference. The same seeds are used
@@ -16,9 +16,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .core.match import Match, MatchConfig
-from .io.atomic import atomic_write, atomic_write_text
-from .policies import look_commands, make_policy
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.envs.belief_team import BeliefPlay
+from ss2d_env.io.atomic import atomic_write, atomic_write_text
+from ss2d_env.view.policies import look_commands, make_policy
 
 __all__ = ["play_game", "evaluate_goals", "TRUE_STATE"]
 
@@ -29,9 +30,8 @@ def play_game(condition: str, seed: int, cycles: int, style: str = "possession",
               estimator: str = "helios") -> dict:
     """One game; ``condition`` is ``true_state`` or a view policy name/path for the belief team."""
     belief = condition != TRUE_STATE
-    cfg = MatchConfig(max_cycles=cycles, left_team=style, right_team=style,
-                      belief_sides=("left",) if belief else (), belief_estimator=estimator)
-    match = Match(cfg, seed=seed)
+    cfg = MatchConfig(max_cycles=cycles, left_team=style, right_team=style)
+    match = Match(cfg, seed=seed, decision_hook=BeliefPlay(("left",), estimator) if belief else None)
     agents = list(range(1, 12))
     policy = make_policy(condition) if belief else None
     if policy is not None:

@@ -13,6 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ss2d_env.core.commands import turn_neck_to
+from ss2d_env.core.constants import COUNT_MAX
+from ss2d_env.core.sensor import half_cone_rad
+
 __all__ = ["ViewPolicy", "FixedWidth", "RoundRobin", "RandomView", "HeliosView", "WideScan", "SB3Policy",
            "make_policy", "look_commands", "POLICIES", "LEARNED_PATH",
            "LEARNED_TEAM_PATH"]
@@ -100,8 +104,8 @@ class HeliosView(ViewPolicy):
         ball_known = tr.pos_count[row, 0] < 10
         d_ball = float(np.hypot(*(tr.pos[row, 0] - me))) if ball_known else math.inf
         width = 2 if d_ball > 40.0 else 1 if d_ball > 20.0 else 0
-        half = math.radians((30.0, 60.0, 90.0)[width])
-        known = tr.pos_count[row] < 1000
+        half = float(half_cone_rad(width, match.params))
+        known = tr.pos_count[row] < COUNT_MAX
         known[0] = known[agent] = False
         if not known.any():
             return width, math.nan
@@ -147,8 +151,8 @@ class SB3Policy(ViewPolicy):
     def __init__(self, path: str, name: str | None = None) -> None:
         from stable_baselines3 import DQN, PPO
 
-        from .envs.common import OBS_SIZE, neck_targets
-        from .rl import ObsNormalizer, normalizer_path
+        from ss2d_env.envs.common import OBS_SIZE, neck_targets
+        from ss2d_env.view.rl.normalize import ObsNormalizer, normalizer_path
 
         self.model = None
         errors = []
@@ -204,7 +208,7 @@ class SB3Policy(ViewPolicy):
 
     def act_many(self, match, agents: list[int]) -> list[tuple[int, float]]:
         """One batched forward pass for several agents."""
-        from .envs.common import observe
+        from ss2d_env.envs.common import observe
 
         obs = np.stack([observe(match, a) for a in agents])
         if self.normalize is not None:
@@ -240,7 +244,7 @@ def look_commands(match, choices: dict[int, tuple[int, float]]) -> tuple[np.ndar
     for a, (w, wanted) in choices.items():
         view[a] = w
         if not np.isnan(wanted):
-            neck[a] = wanted - np.rad2deg(match.field.neck[a])
+            neck[a] = turn_neck_to(wanted, match.field.neck[a])
     return view, neck
 
 

@@ -18,6 +18,7 @@ from ..commands import CATCH, DASH, KICK, TURN, catch_reach, kick_power_for, kic
 from ..fastmath import clip
 from ..fastmath import wrap_angle as _wrap
 from ..params import ServerParams
+from ..sensor import half_cone_rad
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 
@@ -97,7 +98,8 @@ class ScriptedTeam:
         pos[:, 0] = np.minimum(pos[:, 0] * 0.9, -1.0)
         return pos
 
-    def _kick(self, i: int, v: TeamView, rng: np.random.Generator) -> tuple[float, float]:
+    def kick_command(self, i: int, v: TeamView, rng: np.random.Generator) -> tuple[float, float]:
+        """(power, direction [rad, relative to body]) of player ``i``'s kick: shoot, pass or dribble."""
         p, s = self.params, self.style
         me = v.mates_pos[i]
         goal = np.array([52.5, 0.0])
@@ -247,7 +249,7 @@ class TeamPair:
                                                       - mates_body[side, i]))
                 continue
             kind[side, i] = KICK
-            power[side, i], direction[side, i] = self.teams[side]._kick(int(i), view, rng)
+            power[side, i], direction[side, i] = self.teams[side].kick_command(int(i), view, rng)
         return kind, power, direction
 
     def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
@@ -262,7 +264,7 @@ class TeamPair:
         +-90 deg range (HELIOS scans with a median 58 deg neck move).
         """
         req = np.where(ball_dist > self.view_far, 2, np.where(ball_dist > self.view_near, 1, 0)).astype(np.int8)
-        half = np.asarray((30.0, 60.0, 90.0))[width]
+        half = np.rad2deg(half_cone_rad(width, self.params))  # [deg]
         amp = clip(90.0 - half * 0.5, 30.0, 75.0)
         self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
         target = self._scan_sign * amp

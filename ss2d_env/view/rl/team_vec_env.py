@@ -13,8 +13,8 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from .envs.common import neck_targets
-from .envs.parallel_env import SS2DVisionParallelEnv
+from ss2d_env.envs.common import neck_targets
+from ss2d_env.envs.parallel_env import SS2DVisionParallelEnv
 
 __all__ = ["TeamVecEnv"]
 
