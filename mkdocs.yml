@@ -3,6 +3,8 @@ theme:
   name: material
 nav:
   - Home: index.md
+  - Install: install.md
+  - Architecture and layout: layout.md
   - Visual sensor: sensor.md
   - Tracker: tracker.md
   - Field and teams: field.md
@@ -11,3 +13,4 @@ nav:
   - Game logs (rcg) and real games: rcg.md
   - Learning where to look: view.md
   - Benchmarks: benchmarks.md
+  - Testing and mutation score: testing.md
