@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import pickle
 import warnings
 
@@ -180,3 +181,110 @@ def test_reward_follows_the_chosen_estimator():
     assert np.mean(rewards["helios"]) > np.mean(rewards["last_seen"])  # dead reckoning helps
     with pytest.raises(ValueError, match="estimator"):
         SS2DVisionEnv(SMALL, estimator="oracle")
+
+
+MD = {"match": {"max_cycles": 120}, "parallel_action": "multidiscrete", "neck_bins": 5}
+
+
+def test_parallel_multidiscrete_api():
+    env = ss2d_env.parallel_env(MD, focus_bins=3)
+    assert env.action_space("left_4") == gym.spaces.MultiDiscrete([3, 5, 3])
+    parallel_api_test(env, num_cycles=30)
+    env.reset(seed=0)
+    for _ in range(3):  # neck bin 4 = +90 deg, focus bin 1 = 20 m; the neck turns at most 180 deg a cycle
+        env.step({"left_4": np.array([0, 4, 1])})
+    assert np.isclose(np.rad2deg(env.match.field.neck[4]), 90.0) and env.match.focus_dist[4] == 20.0
+    assert env.match.view_width[4] == 0
+    for bad, msg in ((np.array([0, 5, 0]), "outside MultiDiscrete"), (np.array([3, 0, 0]), "view width"),
+                     (np.array([0.0, 1.0, 0.0]), "integer"), (np.array([0, 1]), "3 integers"),
+                     ({"view_width": 0, "neck": np.zeros(1)}, "integer")):
+        with pytest.raises(ValueError, match=f"left_4: action.*{msg}|{msg}"):
+            env.step({"left_4": bad})
+    assert ss2d_env.parallel_env(MD).action_space("right_1") == gym.spaces.MultiDiscrete([3, 5])
+
+
+def test_parallel_action_config_errors():
+    with pytest.raises(ValueError, match="parallel_action.*neck_bins"):
+        ss2d_env.parallel_env(parallel_action="multidiscrete")
+    with pytest.raises(ValueError, match="parallel_action must be"):
+        ss2d_env.parallel_env(parallel_action="box")
+
+
+def _rollout_md(seed, n=80):
+    env = ss2d_env.parallel_env(MD)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    frames, rewards, states = [np.stack([obs[a] for a in env.possible_agents])], [], [env.state()]
+    for _ in range(n):
+        acts = {a: rng.integers(0, [3, 5]) for a in env.agents}
+        obs, rew, term, trunc, info = env.step(acts)
+        frames.append(np.stack([obs[a] for a in env.possible_agents]))
+        rewards.append([rew[a] for a in env.possible_agents])
+        states.append(env.state())
+    return np.array(frames), np.array(rewards), np.array(states)
+
+
+def test_parallel_multidiscrete_seeded_determinism_80_steps():
+    a, b, c = _rollout_md(7), _rollout_md(7), _rollout_md(8, 20)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(a[0][:21], c[0])
+
+
+def test_parallel_state_is_the_truth():
+    from pettingzoo.test.state_test import state_test
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    from ss2d_env.core.referee import PLAY_MODES
+    from ss2d_env.envs.parallel_env import STATE_FEATURES, STATE_SIZE
+
+    env = ss2d_env.parallel_env(match={"max_cycles": 60})
+    with pytest.raises(RuntimeError, match="reset"):
+        env.state()
+    aec = parallel_to_aec(ss2d_env.parallel_env(match={"max_cycles": 60}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        state_test(aec, env, num_cycles=10)
+    env.reset(seed=3)
+    for _ in range(45):
+        env.step({})
+    s, m = env.state(), env.match
+    assert s.dtype == np.float32 and s.shape == env.state_space.shape == (STATE_SIZE,) == (154,)
+    assert env.state_space.contains(s)
+    rows = s[:23 * 6].reshape(23, 6)
+    f = m.field
+    for k, truth in enumerate((f.pos[:, 0], f.pos[:, 1], f.vel[:, 0], f.vel[:, 1], f.body, f.neck)):
+        assert np.allclose(rows[:, k], truth, atol=1e-5)
+    modes = s[23 * 6:-1]
+    assert modes.sum() == 1 and PLAY_MODES[int(modes.argmax())] == m.referee.play_mode
+    assert np.isclose(s[-1], 45 / 60)
+    assert STATE_FEATURES[6 * 9] == "left_9.x" and STATE_FEATURES[-1] == "cycle_frac"
+
+
+@pytest.mark.parametrize("copier", [lambda e: pickle.loads(pickle.dumps(e)), copy.deepcopy])
+def test_copies_continue_mid_episode(copier):
+    env = gym.make("SS2DVision-v0", config=SMALL, neck_bins=3, render_mode="rgb_array")
+    env.reset(seed=1)
+    for _ in range(30):
+        env.step(np.array([2, 0]))
+    env.render()  # a renderer exists: the copy must not need it
+    env2 = copier(env)
+    for k in range(25):
+        act = np.array([k % 3, (k + 1) % 3])
+        o1, r1, *_ = env.step(act)
+        o2, r2, *_ = env2.step(act)
+        assert np.array_equal(o1, o2) and r1 == r2
+    assert env2.render().shape == env.render().shape
+    assert np.array_equal(env.reset()[0], env2.reset()[0])  # the seed streams were copied too
+    penv = ss2d_env.parallel_env(MD)
+    penv.reset(seed=2)
+    for _ in range(30):
+        penv.step({a: np.array([1, 2]) for a in penv.agents})
+    penv2 = copier(penv)
+    assert penv2.agents == penv.agents and penv2.match.cycle == 30
+    for k in range(25):
+        acts = {a: np.array([k % 3, k % 5]) for a in penv.agents}
+        (o1, r1, *_), (o2, r2, *_) = penv.step(acts), penv2.step(acts)
+        assert all(np.array_equal(o1[a], o2[a]) and r1[a] == r2[a] for a in o1)
+    assert np.array_equal(penv.state(), penv2.state())
+    o1, o2 = penv.reset()[0], penv2.reset()[0]
+    assert all(np.array_equal(o1[a], o2[a]) for a in o1)

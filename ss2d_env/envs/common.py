@@ -19,7 +19,7 @@ from ..core.match import Match, MatchConfig
 from ..core.params import coerce_config, register_config_type
 
 __all__ = ["SELF_FEATURES", "OBJECT_FEATURES", "EnvConfig", "observe", "weighted_error",
-           "agent_names", "agent_index", "OBS_SIZE", "obs_bounds"]
+           "agent_names", "agent_index", "OBS_SIZE", "obs_bounds", "discrete_nvec", "parse_discrete"]
 
 SELF_FEATURES = ("x", "y", "vx", "vy", "body", "neck", "narrow", "normal", "wide", "saw",
                  "since_see", "stamina", "cycle_frac")
@@ -72,6 +72,7 @@ class EnvConfig:
     near_ball_sigma: float = 20.0  # [m] players weighted by exp(-d_ball^2 / (2 sigma^2))
     estimator: str = "helios"  # whose error the reward measures: helios (librcsc-like), kalman, last_seen
     parallel_agents: str = "all"  # PettingZoo env: "all" 22 players are agents, or one team ("left"/"right")
+    parallel_action: str = "dict"  # PettingZoo action: "dict" (width, neck [deg]) or "multidiscrete" (bins)
     belief_sides: tuple = ()  # "left"/"right": those players decide on their own world model (BeliefPlay)
     belief_estimator: str = "helios"  # what the belief players estimate with (no checkpoint needed)
 
@@ -86,6 +87,11 @@ class EnvConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v == 1 or v < 0:
                 raise ValueError(f"EnvConfig.{name} must be 0 or an int >= 2, got {v!r}")
+        if self.parallel_action not in ("dict", "multidiscrete"):
+            raise ValueError("EnvConfig.parallel_action must be 'dict' or 'multidiscrete', "
+                             f"got {self.parallel_action!r}")
+        if self.parallel_action == "multidiscrete" and not self.neck_bins:
+            raise ValueError("EnvConfig.parallel_action='multidiscrete' needs neck_bins >= 2 (the neck bins)")
         if not (self.ball_weight >= 0 and np.isfinite(self.ball_weight)):
             raise ValueError("EnvConfig.ball_weight must be a finite number >= 0")
         if not (self.near_ball_sigma > 0 and np.isfinite(self.near_ball_sigma)):
@@ -193,3 +199,35 @@ def focus_targets(bins: int) -> np.ndarray:
 def neck_targets(bins: int) -> np.ndarray:
     """Neck angles [deg, relative to body] of the ``bins`` discrete neck actions."""
     return np.linspace(-90.0, 90.0, bins)
+
+
+def discrete_nvec(cfg: EnvConfig) -> list[int]:
+    """Sizes of the discrete action: ``[3]`` (view width), then ``neck_bins`` and ``focus_bins`` if set."""
+    return [3] + [n for n in (cfg.neck_bins, cfg.focus_bins) if n]
+
+
+def parse_discrete(action, cfg: EnvConfig, who: str = "action") -> tuple[int, float, float]:
+    """Check one discrete action; (view width, wanted neck [deg, rel. body] or NaN, focus [m] or NaN).
+
+    ``action`` is an integer view width (``Discrete(3)``) when ``cfg`` has no bins, else the
+    integers of ``MultiDiscrete(discrete_nvec(cfg))``. ``who`` prefixes the error messages.
+    """
+    nvec = discrete_nvec(cfg)
+    a = np.asarray(action)
+    if not np.issubdtype(a.dtype, np.integer):
+        raise ValueError(f"{who} must be integer(s), got {action!r}")
+    if len(nvec) == 1:
+        if a.shape not in ((), (1,)):
+            raise ValueError(f"{who} must be one integer view width 0/1/2, got {action!r}")
+        a = a.reshape(1)
+    elif a.shape != (len(nvec),):
+        raise ValueError(f"{who} must be {len(nvec)} integers for MultiDiscrete({nvec}), got {action!r}")
+    if not (0 <= int(a[0]) < 3):
+        raise ValueError(f"{who}: view width must be 0 (narrow), 1 (normal) or 2 (wide), got {int(a[0])}")
+    for value, n in zip(a[1:], nvec[1:]):
+        if not 0 <= int(value) < n:
+            raise ValueError(f"{who} {action!r} outside MultiDiscrete({nvec})")
+    rest = [int(v) for v in a[1:]]
+    neck = float(neck_targets(cfg.neck_bins)[rest.pop(0)]) if cfg.neck_bins else float("nan")
+    focus = float(focus_targets(cfg.focus_bins)[rest.pop(0)]) if cfg.focus_bins else float("nan")
+    return int(a[0]), neck, focus

@@ -7,27 +7,82 @@ from typing import Any
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 
 from ..core.commands import turn_neck_to
 from ..core.match import Match
-from .common import OBS_SIZE, BeliefReward, EnvConfig, agent_index, agent_names, obs_bounds, observe, weighted_error
+from ..core.referee import PLAY_MODES
+from .common import (
+    OBS_SIZE,
+    BeliefReward,
+    EnvConfig,
+    agent_index,
+    agent_names,
+    discrete_nvec,
+    obs_bounds,
+    observe,
+    parse_discrete,
+    weighted_error,
+)
 
-__all__ = ["SS2DVisionParallelEnv", "parallel_env"]
+__all__ = ["SS2DVisionParallelEnv", "parallel_env", "STATE_FEATURES", "STATE_SIZE", "state_vector"]
+
+STATE_OBJECT_FEATURES = ("x", "y", "vx", "vy", "body", "neck")  # per object [m, m/cycle, rad]
+STATE_FEATURES = tuple(f"{obj}.{feat}" for obj in ["ball"] + agent_names() for feat in STATE_OBJECT_FEATURES) \
+    + tuple(f"play_mode.{m}" for m in PLAY_MODES) + ("cycle_frac",)
+STATE_SIZE = len(STATE_FEATURES)
+_STATE_OBJ_HI = np.array([60.0, 40.0, 3.0, 3.0, np.pi, np.pi / 2], dtype=np.float32)
+_STATE_HI = np.concatenate([np.tile(_STATE_OBJ_HI, 23), np.ones(len(PLAY_MODES) + 1, np.float32)])
+_STATE_LO = np.concatenate([-np.tile(_STATE_OBJ_HI, 23), np.zeros(len(PLAY_MODES) + 1, np.float32)])
 
 
-class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
+def state_vector(match: Match) -> np.ndarray:
+    """The true state of ``match`` as the float32 (STATE_SIZE,) vector of ``state()``."""
+    f = match.field
+    objs = np.column_stack([f.pos, f.vel, f.body, f.neck])
+    mode = np.zeros(len(PLAY_MODES))
+    mode[PLAY_MODES.index(match.referee.play_mode)] = 1.0
+    out = np.concatenate([objs.ravel(), mode, [match.cycle / match.end_cycle]])
+    return np.clip(out, _STATE_LO, _STATE_HI).astype(np.float32)
+
+
+class SS2DVisionParallelEnv(ParallelEnv):
     """All 22 players (or one team: ``parallel_agents``) look; the scripted teams move their bodies.
 
-    Agents ``left_1..left_11, right_1..right_11`` (``parallel_agents="left"``: only the left
-    team's; the others look with the scripted behaviour). Action per agent:
-    ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with ``neck`` the wanted neck
-    angle [deg, relative to the body]; with ``focus_bins > 0`` also
-    ``focus=Box([0, -90], [40, 90])``: the v18 focus point (distance [m], direction [deg]).
-    Observation and reward per agent as in ``SS2DVision-v0`` (flat float32 Box; minus the
-    weighted error of its beliefs).
-    Episodes truncate after ``match.max_cycles`` cycles.
+    ## Agents
+    ``left_1..left_11, right_1..right_11`` (``parallel_agents="left"``: only the left team's;
+    the others look with the scripted behaviour). Agents missing from an action dict keep the
+    scripted look for that cycle.
+
+    ## Action Space (``parallel_action``)
+    * ``"dict"`` (default): ``Dict(view_width=Discrete(3), neck=Box(-90, 90, (1,)))`` with
+      ``neck`` the wanted neck angle [deg, relative to the body]; with ``focus_bins > 0`` also
+      ``focus=Box([0, -90], [40, 90])``: the v18 focus point (distance [m], direction [deg]
+      relative to the head).
+    * ``"multidiscrete"`` (needs ``neck_bins=N >= 2``; what SB3 and SuperSuit take):
+      ``MultiDiscrete([3, N])`` = [view width 0/1/2, neck bin into ``linspace(-90, 90, N)`` deg],
+      plus a focus bin into ``linspace(0, 40, F)`` m (towards the cone centre) with
+      ``focus_bins=F``: ``MultiDiscrete([3, N, F])``. The same bins as ``SS2DVision-v0``.
+
+    ## Observation Space and Rewards
+    Per agent as in ``SS2DVision-v0``: a flat float32 ``Box(266,)``; minus the weighted mean
+    error [m] of its estimator's beliefs. ``info[agent]["true_state"]`` holds the truth.
+
+    ## State (centralised critics)
+    ``state()`` is the true state as float32 ``state_space = Box(154,)``: for each of the 23
+    objects (ball, left_1..11, right_1..11) ``x, y`` [m], ``vx, vy`` [m/cycle], ``body`` [rad,
+    global], ``neck`` [rad, relative to the body] (0 for the ball), in the global rcssserver frame
+    (clipped to the space: |x| <= 60, |y| <= 40, |v| <= 3); then a one-hot of the play mode over
+    ``ss2d_env.core.referee.PLAY_MODES`` (15) and the cycle fraction ``cycle / end_cycle``.
+    Layout names: :data:`STATE_FEATURES`, :data:`STATE_SIZE`.
+
+    ## Episode End
+    Every agent truncates after ``match.max_cycles`` cycles; nobody terminates.
+
+    ## Copying
+    ``pickle`` / ``copy.deepcopy`` copy the env as it is, mid-episode included (match, random
+    streams, estimators): the copy steps on exactly like the original (tested). The renderer is
+    not copied. Same rule as ``SS2DVision-v0``.
     """
 
     metadata = {"name": "ss2d_vision_parallel_v0", "render_modes": ["rgb_array", "human"],
@@ -35,7 +90,6 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
 
     def __init__(self, config: EnvConfig | dict | None = None, render_mode: str | None = None,
                  **overrides: Any) -> None:
-        EzPickle.__init__(self, config, render_mode, **overrides)
         self.config = EnvConfig.coerce(config, **overrides)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
@@ -47,6 +101,7 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         self._renderer = None
         self._seed_rng = np.random.default_rng()
         self._belief = BeliefReward(self.config.estimator, list(self._index.values()))
+        self.state_space = spaces.Box(_STATE_LO, _STATE_HI, dtype=np.float32)
 
     @functools.cache
     def observation_space(self, agent: str) -> spaces.Box:
@@ -55,8 +110,10 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         return spaces.Box(lo, hi, shape=(OBS_SIZE,), dtype=np.float32)
 
     @functools.cache
-    def action_space(self, agent: str) -> spaces.Dict:
-        """View width, wanted neck angle [deg] and, with ``focus_bins``, the focus point."""
+    def action_space(self, agent: str) -> spaces.Dict | spaces.MultiDiscrete:
+        """View width, wanted neck angle [deg] and, with ``focus_bins``, the focus point (or their bins)."""
+        if self.config.parallel_action == "multidiscrete":
+            return spaces.MultiDiscrete(discrete_nvec(self.config))
         parts = {"view_width": spaces.Discrete(3),
                  "neck": spaces.Box(-90.0, 90.0, shape=(1,), dtype=np.float32)}
         if self.config.focus_bins:
@@ -77,7 +134,13 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         obs = {a: observe(self.match, self._index[a]) for a in self.agents}
         return obs, {a: {} for a in self.agents}
 
-    def _parse(self, actions: dict) -> tuple[np.ndarray, np.ndarray]:
+    def state(self) -> np.ndarray:
+        """The true state (float32, ``state_space``; layout in the class docstring)."""
+        if self.match is None:
+            raise RuntimeError("call reset() before state()")
+        return state_vector(self.match)
+
+    def _parse(self, actions: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         if not isinstance(actions, dict):
             raise TypeError(f"actions must be a dict agent -> action, got {type(actions).__name__}")
         unknown = set(actions) - set(self.agents)
@@ -89,6 +152,11 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
         keys = {"view_width", "neck"} | ({"focus"} if self.config.focus_bins else set())
         for agent, act in actions.items():
             i = self._index[agent]
+            if self.config.parallel_action == "multidiscrete":
+                view[i], target, focus[i, 0] = parse_discrete(act, self.config, f"{agent}: action")
+                neck[i] = turn_neck_to(target, self.match.field.neck[i])
+                focus[i, 1] = 0.0  # towards the cone centre
+                continue
             if not isinstance(act, dict) or set(act) != keys:
                 raise ValueError(f"{agent}: action must be a dict with keys {sorted(keys)}, got {act!r}")
             if "focus" in act:
@@ -141,6 +209,12 @@ class SS2DVisionParallelEnv(ParallelEnv, EzPickle):
             self._renderer = FieldRenderer(human=self.render_mode == "human")
         frame = self._renderer.draw(self.match, agent_index(self.config.agent), all_cones=True)
         return None if self.render_mode == "human" else frame
+
+    def __getstate__(self) -> dict:
+        """Everything but the renderer: a pickle is the env mid-episode (match, streams, estimators)."""
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
 
     def close(self) -> None:
         """Release the renderer (idempotent)."""

@@ -15,10 +15,10 @@ from .common import (
     BeliefReward,
     EnvConfig,
     agent_index,
-    focus_targets,
-    neck_targets,
+    discrete_nvec,
     obs_bounds,
     observe,
+    parse_discrete,
     weighted_error,
 )
 
@@ -67,6 +67,12 @@ class SS2DVisionEnv(gym.Env):
     | ``render_mode`` | None | ``"rgb_array"`` or ``"human"`` |
     | ``**overrides`` | | fields of EnvConfig (e.g. ``agent="left_5"``, ``neck_bins=7``) |
 
+    ## Copying
+    ``pickle`` and ``copy.deepcopy`` give the env as it is, mid-episode included: the match, the
+    random streams and the estimator; stepping the copy and the original with the same actions
+    gives the same results (tested). Only the renderer is not copied (a new one on ``render()``).
+    The PettingZoo env behaves the same.
+
     ## Version History
     * v0: first release.
     """
@@ -80,11 +86,9 @@ class SS2DVisionEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
         self._agent = agent_index(self.config.agent)
-        self._nvec = [3] + [n for n in (self.config.neck_bins, self.config.focus_bins) if n]
-        self._necks = neck_targets(self.config.neck_bins) if self.config.neck_bins else None
-        self._focus = focus_targets(self.config.focus_bins) if self.config.focus_bins else None
-        if len(self._nvec) > 1:
-            self.action_space = spaces.MultiDiscrete(self._nvec)
+        nvec = discrete_nvec(self.config)
+        if len(nvec) > 1:
+            self.action_space = spaces.MultiDiscrete(nvec)
         else:
             self.action_space = spaces.Discrete(3)
         lo, hi = obs_bounds()
@@ -101,35 +105,13 @@ class SS2DVisionEnv(gym.Env):
         self._belief.reset(self.match)
         return observe(self.match, self._agent), self._info()
 
-    def _action(self, action) -> tuple[int, float, float]:
-        """(view width, wanted neck angle [deg] or NaN, focus distance [m] or NaN); checked."""
-        a = np.asarray(action)
-        if not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"action must be integer(s), got {action!r}")
-        if len(self._nvec) == 1:
-            if a.shape not in ((), (1,)):
-                raise ValueError(f"action must be one integer view width 0/1/2, got {action!r}")
-            a = a.reshape(1)
-        elif a.shape != (len(self._nvec),):
-            raise ValueError(f"action must be {len(self._nvec)} integers for MultiDiscrete({self._nvec}), "
-                             f"got {action!r}")
-        if not (0 <= int(a[0]) < 3):
-            raise ValueError(f"view width must be 0 (narrow), 1 (normal) or 2 (wide), got {int(a[0])}")
-        for value, n in zip(a[1:], self._nvec[1:]):
-            if not 0 <= int(value) < n:
-                raise ValueError(f"action {action!r} outside MultiDiscrete({self._nvec})")
-        rest = list(a[1:])
-        neck = float(self._necks[int(rest.pop(0))]) if self._necks is not None else float("nan")
-        focus = float(self._focus[int(rest.pop(0))]) if self._focus is not None else float("nan")
-        return int(a[0]), neck, focus
-
     def step(self, action):
         """Apply the view (and neck) choice, play one cycle, return the Gymnasium 5-tuple."""
         if self.match is None:
             raise RuntimeError("call reset() before step()")
         if self.match.done:
             raise RuntimeError("episode is over; call reset()")
-        width, neck_target, focus_dist = self._action(action)
+        width, neck_target, focus_dist = parse_discrete(action, self.config)
         view = np.full(23, -1)
         view[self._agent] = width
         neck = np.full(23, np.nan)
@@ -166,6 +148,12 @@ class SS2DVisionEnv(gym.Env):
             self._renderer = FieldRenderer(human=self.render_mode == "human")
         frame = self._renderer.draw(self.match, self._agent)
         return None if self.render_mode == "human" else frame
+
+    def __getstate__(self) -> dict:
+        """Everything but the renderer: a pickle is the env mid-episode (match, streams, estimators)."""
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
 
     def close(self) -> None:
         """Release the renderer (idempotent)."""
