@@ -21,7 +21,7 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.core.see_message import message_objects, see_full
 from ss2d_env.core.sensor import VIEW_CONE_DEG, deg2rad
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
-from ss2d_env.realgames.game_dir import load_see_csv, rcg_path
+from ss2d_env.realgames.game_dir import load_see_csv, observer_files, parse_observer, rcg_path
 
 __all__ = ["check_sensor", "load_see_csv"]
 
@@ -29,13 +29,14 @@ _F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
 _WIDTH = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged view width [deg] -> 0/1/2
 
 
-def _num(v: str):
-    return None if v == "" else float(v)
-
-
 def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0, max_frames: int | None = None) -> dict:
-    """Token match fractions of the project's sensor against the recorded see messages."""
+    """Token match fractions of the project's sensor against the recorded see messages.
+
+    ``observers`` (``["l_9", ...]``, default: every observer with a see log) must each have a
+    ``see_<side>_<unum>.csv.gz``; a missing one raises ``FileNotFoundError`` listing those there.
+    """
     game_dir = Path(game_dir)
+    files = observer_files(game_dir, observers, ("see",))
     header, frames = read_rcg(rcg_path(game_dir))
     teams = header.teams
     frame_list = []
@@ -43,19 +44,13 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
         frame_list.append(fr)
         if max_frames and len(frame_list) >= max_frames:
             break
-    csvs = sorted(game_dir.glob("see_*_*.csv.gz"))
-    if observers:
-        csvs = [p for p in csvs if p.name[4:-7] in observers]
-    if not csvs:
-        raise FileNotFoundError(f"no see_<side>_<unum>.csv.gz files in {game_dir}")
     params = ServerParams()
     rng = np.random.default_rng(seed)
     tally = Counter()
     mismatches = []
-    for path in csvs:
-        side, unum = path.name[4:-7].split("_")
-        obs_index = int(unum) + (0 if side == "l" else 11)
-        rows_by_frame = load_see_csv(path)
+    for name, paths in files.items():
+        obs_index = parse_observer(name)
+        rows_by_frame = load_see_csv(paths["see"])
         sel = [f for f in sorted(rows_by_frame) if f < len(frame_list)]
         for f in sel:
             fr = frame_list[f]
@@ -85,14 +80,14 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
             if len(kinds_p) != len(kinds_r) or any(a[0] != b[0] or (a[1] and b[1] and a[1] != b[1])
                                                    for a, b in zip(kinds_p, kinds_r)):
                 if len(mismatches) < 20:
-                    mismatches.append({"observer": path.name[4:-7], "frame": f, "what": "object list",
+                    mismatches.append({"observer": name, "frame": f, "what": "object list",
                                        "recorded": kinds_r, "predicted": kinds_p})
                 continue
             tally["lists_ok"] += 1
             for o, r in zip(pred, rec):
                 for key, col in (("dist", "dist"), ("dir", "dir"), ("dist_chg", "dist_chg"), ("dir_chg", "dir_chg"),
                                  ("body_dir", "body_dir"), ("head_dir", "head_dir")):
-                    rv = _num(r[col])
+                    rv = r[col]
                     if key not in o or rv is None:
                         continue
                     cls = {"dist_chg": "chg", "dir_chg": "chg", "body_dir": "bodyhead", "head_dir": "bodyhead"}.get(
@@ -101,7 +96,7 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
                     if abs(float(o[key]) - rv) < 1e-6:
                         tally[cls + "_ok"] += 1
                     elif len(mismatches) < 20:
-                        mismatches.append({"observer": path.name[4:-7], "frame": f, "what": f"{o['kind']}.{key}",
+                        mismatches.append({"observer": name, "frame": f, "what": f"{o['kind']}.{key}",
                                            "recorded": rv, "predicted": float(o[key])})
     out = {"messages": tally["messages"], "object_lists": tally["lists_ok"] / max(tally["messages"], 1)}
     for cls in ("dist", "dir", "chg", "bodyhead"):

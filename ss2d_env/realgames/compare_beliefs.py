@@ -12,12 +12,8 @@ uses information the sensor alone does not give; both are reported as they are.
 
 from __future__ import annotations
 
-import csv
-import gzip
-import io
 import json
 import time
-from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
@@ -30,19 +26,16 @@ from ss2d_env.core.see_message import SeeBatch
 from ss2d_env.core.sensor import CLOSE, SEEN, VIEW_CONE_DEG, Sightings
 from ss2d_env.core.tracker import Tracker
 from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.io.paths import check_output_dir
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
-from ss2d_env.realgames.game_dir import load_see_csv, rcg_path
-from ss2d_env.study.accuracy import DIST_BUCKETS, POS_BUCKETS, bucket_table, format_summary
-from ss2d_env.study.evaluate import position_errors
+from ss2d_env.realgames.game_dir import load_belief_csv, load_see_csv, observer_files, parse_observer, rcg_path
+from ss2d_env.study.accuracy import DIST_BUCKETS, POS_BUCKETS, bucket_table, format_summary, nonfinite_counts
+from ss2d_env.study.evaluate import missing_rows, position_errors
 
 __all__ = ["compare_beliefs", "sightings_from_rows"]
 
 _F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
 _WIDTH = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged view width [deg] -> 0/1/2
-
-
-def _f(v: str) -> float:
-    return np.nan if v == "" else float(v)
 
 
 def sightings_from_rows(rows: list[dict], observer: int) -> Sightings:
@@ -61,7 +54,7 @@ def sightings_from_rows(rows: list[dict], observer: int) -> Sightings:
         obj = r["obj"]
         if obj in ("ball", "ball_close"):
             j = 0
-        elif int(r["target_unum"] or 0) > 0 and r["target_side"]:
+        elif r["target_unum"] > 0 and r["target_side"]:
             j = object_index(r["target_side"], int(r["target_unum"]))
         else:
             pending.append(r)
@@ -84,27 +77,14 @@ def sightings_from_rows(rows: list[dict], observer: int) -> Sightings:
 def _fill(s: Sightings, j: int, r: dict) -> None:
     close = r["obj"].endswith("_close")
     s.kind[0, j] = CLOSE if close else SEEN
-    s.dist[0, j], s.dir[0, j] = float(r["dist"]), float(r["dir"])
-    ident = (j == 0 and not close) or int(r["target_unum"] or 0) > 0
+    s.dist[0, j], s.dir[0, j] = r["dist"], r["dir"]
+    ident = (j == 0 and not close) or r["target_unum"] > 0
     s.ident[0, j] = ident and not close
-    if r["dist_chg"] != "":
+    if r["dist_chg"] is not None:
         s.chg[0, j] = True
-        s.dist_chg[0, j], s.dir_chg[0, j] = float(r["dist_chg"]), float(r["dir_chg"])
-    if r["body_dir"] != "":
-        s.body_dir[0, j], s.head_dir[0, j] = float(r["body_dir"]), float(r["head_dir"])
-
-
-def _beliefs(path) -> dict[int, list[tuple[int, float, float, int]]]:
-    """Frame -> [(object index, x, y, pos_count)] for the ball and numbered players."""
-    out: dict[int, list] = defaultdict(list)
-    with io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8") as fh:
-        for r in csv.DictReader(fh):
-            f = int(r["frame"])
-            if f < 0 or r["kind"] not in ("ball", "t", "o"):
-                continue
-            j = 0 if r["kind"] == "ball" else object_index(r["target_side"], int(r["target_unum"]))
-            out[f].append((j, float(r["x"]), float(r["y"]), int(r["pos_count"])))
-    return out
+        s.dist_chg[0, j], s.dir_chg[0, j] = r["dist_chg"], r["dir_chg"]
+    if r["body_dir"] is not None:
+        s.body_dir[0, j], s.head_dir[0, j] = r["body_dir"], r["head_dir"]
 
 
 def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, *, checkpoint_dir=None,
@@ -113,27 +93,31 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
 
     ``score_frames`` = (first, stop): score only those frames (e.g. the second half, for models
     trained on the first); the trackers and estimators still run from the first frame.
+    ``observers`` (``["l_9", ...]``) must each have a see and a belief file (else
+    ``FileNotFoundError`` listing those that do); ``out`` must not be ``game_dir`` (checked before
+    anything is read or written). Statistics follow :mod:`ss2d_env.study.accuracy`'s rule for empty
+    cells and non-finite errors; ``summary.json`` is strict JSON.
     """
     game_dir, out = Path(game_dir), Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_output_dir(out, [game_dir])
+    if score_frames is not None and (len(score_frames) != 2 or not 0 <= score_frames[0] < score_frames[1]):
+        raise ValueError(f"score_frames must be (first, stop) with 0 <= first < stop, got {score_frames!r}")
+    files = observer_files(game_dir, observers, ("see", "belief"))
     t0 = time.perf_counter()
     _, frames = read_rcg(rcg_path(game_dir))
     frames = list(frames)
+    sees = {n: load_see_csv(f["see"]) for n, f in files.items()}  # every file checked before the long run
+    beliefs = {n: load_belief_csv(f["belief"]) for n, f in files.items()}
+    ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
     params = ServerParams()
     cols = {n: [] for n in ("target", "pos_count", "distance")}
     errors: dict[str, list] = {n: [] for n in ["real_helios", *estimators]}
     seconds = dict.fromkeys(estimators, 0.0)
     steps = 0
-    for name in observers:
-        side, unum = name.split("_")
-        me = object_index(side, int(unum))
-        see_path, belief_path = game_dir / f"see_{name}.csv.gz", game_dir / f"belief_{name}.csv.gz"
-        for p in (see_path, belief_path):
-            if not p.exists():
-                raise FileNotFoundError(f"{p} not found (observers must have see_ and belief_ files)")
-        sees, beliefs = load_see_csv(see_path), _beliefs(belief_path)
+    missing = dict.fromkeys(estimators, 0)
+    for name in files:
+        me = parse_observer(name)
         tracker = Tracker(params, np.array([me]))
-        ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
         for e in ests.values():
             e.reset(params=params)
         for f, fr in enumerate(tqdm(frames, desc=f"observer {name}", unit="frame", disable=not progress)):
@@ -147,9 +131,9 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             face = body[me] + np.deg2rad(fr.players[me - 1, _F["neck"]])
             tracker.tick()
             tracker.set_self(pos, vel, body)
-            saw = f in sees
+            saw = f in sees[name]
             if saw:
-                batch = SeeBatch(None, sightings_from_rows(sees[f], me), None, np.array([me]))
+                batch = SeeBatch(None, sightings_from_rows(sees[name][f], me), None, np.array([me]))
                 tracker.update(batch, pos[[me]], vel[[me]], np.array([face]))
             width = _WIDTH.get(float(fr.players[me - 1, _F["view_width"]]), 1)
             obs = Observation.from_arrays(f, me, tracker.pos[0], tracker.vel[0], tracker.body[0], tracker.counts[:, 0],
@@ -162,7 +146,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
                 preds[n] = e.predict().pos
                 seconds[n] += time.perf_counter() - t1
             steps += 1
-            rows = [b for b in beliefs.get(f, []) if b[0] != me]
+            rows = [b for b in beliefs[name].get(f, []) if b[0] != me]
             if fr.play_mode != "play_on" or not rows:
                 continue
             if score_frames is not None and not score_frames[0] <= f < score_frames[1]:
@@ -175,6 +159,11 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             errors["real_helios"].append(np.hypot(*(real - pos[j]).T))
             for n in estimators:
                 errors[n].append(position_errors(preds[n][j], pos[j]))
+                missing[n] += missing_rows(preds[n][j])
+    if not cols["target"]:
+        span = f" in frames {score_frames[0]}..{score_frames[1] - 1}" if score_frames else ""
+        raise ValueError(f"{game_dir}: no scored rows (no play_on frame{span} where the belief of "
+                         f"{', '.join(files)} holds a known object)")
     a = {k: np.concatenate(v) for k, v in cols.items()}
     e = {k: np.concatenate(v) for k, v in errors.items()}
 
@@ -185,10 +174,14 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
 
     summary = {"players": part(a["target"] > 0), "ball": part(a["target"] == 0),
                "speed_ms": {"real_helios": 0.0, **{n: seconds[n] / max(steps, 1) * 1e3 for n in estimators}}}
-    summary["config"] = {"game_dir": str(game_dir), "observers": observers, "estimators": estimators,
-                         "checkpoint_dir": checkpoint_dir, "rows": int(len(a["target"])),
+    summary["missing_estimates"] = missing
+    summary["nonfinite_errors"] = nonfinite_counts(e)
+    summary["config"] = {"game_dir": str(game_dir), "observers": list(files), "estimators": estimators,
+                         "checkpoint_dir": str(checkpoint_dir) if checkpoint_dir else None,
+                         "rows": int(len(a["target"])),
                          "score_frames": list(score_frames) if score_frames else None,
                          "wall_s": round(time.perf_counter() - t0, 1)}
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False))
     atomic_write_text(out / "summary.md", format_summary(summary))
     return summary

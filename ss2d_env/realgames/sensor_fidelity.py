@@ -13,6 +13,7 @@ import json
 import math
 import os
 import re
+import zlib
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
@@ -24,8 +25,9 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.core.see_message import message_objects, see_full, token_text
 from ss2d_env.core.sensor import VIEW_WIDTHS, deg2rad, omission_probability
 from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.io.paths import check_output_file
 
-__all__ = ["read_records", "predict_records", "predict_file", "score_records", "FidelityReport",
+__all__ = ["read_records", "Record", "predict_records", "predict_file", "score_records", "FidelityReport",
            "parse_raw_see"]
 
 _MODES = ("main", "focus", "gauss")
@@ -39,36 +41,133 @@ def _open_text(path: str | os.PathLike[str]) -> io.TextIOBase:
     return open(path, encoding="utf-8")
 
 
-def read_records(path: str | os.PathLike[str]) -> Iterator[dict]:
-    """Yield records of a ``.jsonl`` / ``.jsonl.gz`` file; bad lines raise with their number."""
+class Record(dict):
+    """One record of a recordings file (a plain dict) that knows where it was read: ``file:line``."""
+
+    __slots__ = ("where",)
+
+    def __init__(self, data: dict, where: str) -> None:
+        super().__init__(data)
+        self.where = where
+
+
+def _reject_constant(name: str):
+    raise ValueError(f"non-finite number {name} (NaN and Infinity are not allowed)")
+
+
+def _finite_float(text: str) -> float:
+    v = float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"number {text} is out of range")
+    return v
+
+
+def read_records(path: str | os.PathLike[str], *, stats: dict | None = None) -> Iterator[Record]:
+    """Yield the records of a ``.jsonl`` / ``.jsonl.gz`` file (one JSON object per line), checked.
+
+    Blank lines are skipped and counted in ``stats["blank_lines"]`` (records in
+    ``stats["records"]``). A missing file raises ``FileNotFoundError``; a bad gzip, invalid JSON,
+    a line that is not an object, a missing field, a wrong type or a non-finite number raises
+    ``ValueError`` naming the file and line. Each record is a :class:`Record` (a dict).
+    """
+    stats = stats if stats is not None else {}
+    stats.setdefault("blank_lines", 0)
+    stats.setdefault("records", 0)
+    lineno = 0
     try:
         with _open_text(path) as fh:
             for lineno, line in enumerate(fh, 1):
                 if not line.strip():
+                    stats["blank_lines"] += 1
                     continue
+                where = f"{path}:{lineno}"
                 try:
-                    rec = json.loads(line)
+                    rec = json.loads(line, parse_constant=_reject_constant, parse_float=_finite_float)
                 except json.JSONDecodeError as exc:
-                    raise ValueError(f"{path}:{lineno}: not valid JSON ({exc.msg})") from None
-                _check_record(rec, f"{path}:{lineno}")
-                yield rec
-    except (EOFError, gzip.BadGzipFile, OSError) as exc:
+                    raise ValueError(f"{where}: not valid JSON ({exc.msg})") from None
+                except ValueError as exc:
+                    raise ValueError(f"{where}: {exc}") from None
+                _check_record(rec, where)
+                stats["records"] += 1
+                yield Record(rec, where)
+    except (EOFError, OSError, UnicodeDecodeError, zlib.error) as exc:
         if isinstance(exc, FileNotFoundError):
             raise
-        raise ValueError(f"{path}: corrupt or truncated file ({exc})") from None
+        raise ValueError(f"{path}: corrupt or truncated file after line {lineno} ({exc})") from None
 
 
-def _check_record(rec: dict, where: str) -> None:
+_OBJECT_KINDS = ("flag", "goal", "ball", "player", "line", "close_flag", "close_goal", "close_ball", "close_player")
+_TOKEN_KEYS = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
+
+
+def _mapping(value, where: str, what: str) -> dict:
+    if not isinstance(value, dict):
+        raise ValueError(f"{where}: {what} must be a JSON object, got {type(value).__name__}")
+    return value
+
+
+def _numbers(d: dict, keys: tuple[str, ...], where: str, what: str, *, optional: bool = False) -> None:
+    for k in keys:
+        if k not in d:
+            if optional:
+                continue
+            raise ValueError(f"{where}: {what} lacks the field {k!r}")
+        v = d[k]
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool)
+        try:
+            ok = ok and math.isfinite(v)
+        except OverflowError:
+            ok = False
+        if not ok:
+            raise ValueError(f"{where}: {what}.{k} must be a finite number, got {v!r}")
+
+
+def _player(d, where: str, what: str) -> tuple[str, int]:
+    d = _mapping(d, where, what)
+    side, unum = d.get("side"), d.get("unum")
+    if side not in ("l", "r") or isinstance(unum, bool) or not isinstance(unum, int) or not 1 <= unum <= 11:
+        raise ValueError(f"{where}: {what} needs side 'l'/'r' and unum 1..11, got {side!r}, {unum!r}")
+    return side, unum
+
+
+def _check_record(rec, where: str) -> None:
+    rec = _mapping(rec, where, "a record")
     for key in ("id", "run", "observer", "view", "observer_state", "truth"):
         if key not in rec:
             raise ValueError(f"{where}: record lacks the field {key!r}")
+    if isinstance(rec["id"], bool) or not isinstance(rec["id"], (int, str)):
+        raise ValueError(f"{where}: id must be an integer or a string, got {rec['id']!r}")
     if rec["run"] not in _MODES:
         raise ValueError(f"{where}: run must be one of {_MODES}, got {rec['run']!r}")
-    if rec["view"].get("width") not in VIEW_WIDTHS:
+    _player(rec["observer"], where, "observer")
+    if _mapping(rec["view"], where, "view").get("width") not in VIEW_WIDTHS:
         raise ValueError(f"{where}: view.width must be one of {VIEW_WIDTHS}")
-    players = rec["truth"].get("players", [])
-    if len(players) != 22 or "ball" not in rec["truth"]:
+    st = _mapping(rec["observer_state"], where, "observer_state")
+    _numbers(st, ("x", "y", "vx", "vy", "body_deg", "neck_rad"), where, "observer_state")
+    _numbers(st, ("focus_dist", "focus_dir_rad"), where, "observer_state", optional=True)
+    truth = _mapping(rec["truth"], where, "truth")
+    _numbers(_mapping(truth.get("ball"), where, "truth.ball"), ("x", "y", "vx", "vy"), where, "truth.ball")
+    players = truth.get("players")
+    if not isinstance(players, list) or len(players) != 22:
         raise ValueError(f"{where}: truth must hold the ball and 22 players")
+    ids = set()
+    for i, p in enumerate(players):
+        ids.add(_player(p, where, f"truth.players[{i}]"))
+        _numbers(p, ("x", "y", "vx", "vy", "body_deg", "neck_rad"), where, f"truth.players[{i}]")
+    if len(ids) != 22:
+        raise ValueError(f"{where}: truth.players must hold each side's players 1..11 once")
+    objs = rec.get("objects")
+    if objs is not None:
+        if not isinstance(objs, list):
+            raise ValueError(f"{where}: objects must be a list, got {type(objs).__name__}")
+        for i, o in enumerate(objs):
+            o = _mapping(o, where, f"objects[{i}]")
+            if not isinstance(o.get("name"), str) or o.get("kind") not in _OBJECT_KINDS:
+                raise ValueError(f"{where}: objects[{i}] needs a name and a kind among {', '.join(_OBJECT_KINDS)}")
+            _numbers(o, ("dist", "dir"), where, f"objects[{i}]")
+            _numbers(o, _TOKEN_KEYS[2:], where, f"objects[{i}]", optional=True)
+    if not isinstance(rec.get("raw", ""), str):
+        raise ValueError(f"{where}: raw must be a string")
 
 
 def _arrays(records: list[dict]):
@@ -137,7 +236,11 @@ def predict_records(records: list[dict], *, params: ServerParams | None = None, 
 
 def predict_file(src: str | os.PathLike[str], dst: str | os.PathLike[str], *, seed: int = 0,
                  chunk: int = 2000, params: ServerParams | None = None) -> int:
-    """Write ``{"id", "objects"}`` per record of ``src`` to ``dst`` (atomically); return the count."""
+    """Write ``{"id", "objects"}`` per record of ``src`` to ``dst`` (atomically); return the count.
+
+    ``dst`` must not be ``src`` (nor a folder, nor unwritable): refused before anything is read.
+    """
+    check_output_file(dst, [src])
     lines: list[str] = []
     buf: list[dict] = []
     n = 0
@@ -166,24 +269,34 @@ def parse_raw_see(raw: str) -> list[tuple[str, list[str]]]:
 
 
 def _token_strings(obj: dict) -> dict[str, str]:
-    keys = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
-    return {k: token_text(obj, k) for k in keys if k in obj}
+    return {k: token_text(obj, k) for k in _TOKEN_KEYS if k in obj}
+
+
+def _is_number(tok: str) -> bool:
+    try:
+        return math.isfinite(float(tok))
+    except ValueError:
+        return False
 
 
 def _recorded_tokens(rec: dict) -> list[tuple[dict, dict[str, str]]]:
+    """Each recorded object with its token texts: from ``raw`` where it agrees with ``objects``."""
     objs = rec.get("objects")
     if objs is None:
-        raise ValueError(f"record {rec.get('id')}: no 'objects' to score against")
+        where = getattr(rec, "where", f"record id {rec.get('id')!r}")
+        raise ValueError(f"{where}: no 'objects' to score against")
     raw = rec.get("raw")
     if raw:
         parsed = parse_raw_see(raw)
         if len(parsed) == len(objs):
-            keys = ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")
             out = []
             for o, (_, toks) in zip(objs, parsed):
-                present = [k for k in keys if k in o]
+                present = [k for k in _TOKEN_KEYS if k in o]
+                if len(toks) < len(present) or not all(_is_number(t) for t in toks[:len(present)]):
+                    break  # raw disagrees with objects: score the parsed objects instead
                 out.append((o, dict(zip(present, toks))))
-            return out
+            else:
+                return out
     return [(o, _token_strings(o)) for o in objs]
 
 

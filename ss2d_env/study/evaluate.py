@@ -2,8 +2,12 @@
 
 For every play_on cycle, every chosen observer and every target object that the observer has
 seen at least once, the error is the Euclidean distance [m] between the estimate and the truth,
-kept with the target's ``pos_count`` and its true distance to the observer. All estimators are
-scored on exactly the same rows.
+kept with the target's ``pos_count`` and its true distance [m] from the observer to the target
+(both true positions, global frame). All estimators are scored on exactly the same rows.
+
+A missing estimate (NaN) on a scored row is scored as a guess at the centre spot (0, 0) and
+counted in ``ErrorRows.missing``; an infinite estimate gives an infinite error, which the
+benchmark reports (``ss2d_env.study.accuracy``) instead of averaging it.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.core.referee import PLAY_MODES
 from ss2d_env.io.episodes import Episode, replay_observations
 
-__all__ = ["position_errors", "ErrorRows", "observations", "evaluate_episode"]
+__all__ = ["position_errors", "missing_rows", "ErrorRows", "observations", "evaluate_episode"]
 
 _PLAY_ON = PLAY_MODES.index("play_on")
 
@@ -34,6 +38,7 @@ class ErrorRows:
     game: list = field(default_factory=list)
     errors: dict = field(default_factory=dict)
     seconds: dict = field(default_factory=dict)  # total update+predict time per estimator [s]
+    missing: dict = field(default_factory=dict)  # rows scored as a centre-spot guess (NaN estimate) per estimator
     steps: int = 0  # observer-cycles run
 
     def arrays(self) -> dict:
@@ -49,8 +54,15 @@ def position_errors(pred: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
     A missing estimate (NaN: the estimator knows nothing of an object the observer has seen)
     is scored as a guess at the centre spot (0, 0), so that it costs what knowing nothing costs.
+    An infinite estimate gives an infinite error (reported by the benchmark, never averaged).
     """
-    return np.hypot(*(np.nan_to_num(pred, nan=0.0) - truth).T)
+    pred = np.asarray(pred, dtype=float)
+    return np.hypot(*(np.where(np.isnan(pred), 0.0, pred) - truth).T)
+
+
+def missing_rows(pred: np.ndarray) -> int:
+    """How many estimated positions (n, 2) are missing (NaN), i.e. scored as a centre-spot guess."""
+    return int(np.isnan(np.asarray(pred, dtype=float)).any(axis=-1).sum())
 
 
 def observations(episode: Episode, observer: int, rep: dict | None = None, k: int = 0):
@@ -99,6 +111,7 @@ def evaluate_episode(episode: Episode, estimators: dict[str, Estimator], observe
             keep_j.append(j)
             for name in estimators:
                 errs[name].append(position_errors(preds[name][j], truth[t, j]))
+                rows.missing[name] = rows.missing.get(name, 0) + missing_rows(preds[name][j])
         if not keep_j:
             continue
         tt = np.concatenate(keep_t)
