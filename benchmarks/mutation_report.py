@@ -1,0 +1,166 @@
+"""Mutation score per module: run mutmut 3 one module at a time, print killed / applicable.
+
+    python benchmarks/mutation_report.py run [--stage before|after] [--modules commands,helios]
+    python benchmarks/mutation_report.py report [--stage before|after]
+
+Each module runs in its own scratch copy ``out/mutation/<stage>/<module>/`` (the package, the tests
+and a pyproject whose ``[tool.mutmut]`` is the project's plus ``only_mutate`` = that module and the
+test subset of :data:`MODULES`), so the shared working tree is never touched and a module's run
+can be stopped (``--minutes``) without losing the others. ``before`` = the suite's own tests that
+exercise the module; ``after`` = those plus the known-answer / planted-bug files. mutmut runs under
+``nice -n 19`` with ``--workers`` (default 1) children: the machine is shared.
+
+Score = killed / applicable, applicable = every mutant that was checked (killed, timeout,
+survived, no tests); mutants a stopped run never checked are counted apart ("unchecked").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import tomllib
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "out" / "mutation"
+NEW = ["tests/test_known_answers.py", "tests/test_planted_bugs.py"]
+
+# module -> (file to mutate, the existing tests that exercise it). The "after" stage adds NEW.
+MODULES = {
+    "commands": ("ss2d_env/core/commands.py", ["tests/test_match.py"]),
+    "fastmath": ("ss2d_env/core/fastmath.py", ["tests/test_match.py"]),
+    "last_seen": ("estimators/last_seen.py", ["tests/test_estimators.py"]),
+    "helios": ("estimators/helios.py", ["tests/test_estimators.py"]),
+    "kalman": ("estimators/kalman.py", ["tests/test_estimators.py"]),
+    "atomic": ("ss2d_env/io/atomic.py", ["tests/test_episodes.py", "tests/test_rcg_fuzz.py"]),
+    "accuracy": ("ss2d_env/study/accuracy.py", ["tests/test_estimators.py"]),
+    "evaluate": ("ss2d_env/study/evaluate.py", ["tests/test_estimators.py"]),
+    "sensor": ("ss2d_env/core/sensor.py", ["tests/test_sensor_props.py", "tests/test_kernels.py"]),
+    "rcg": ("ss2d_env/io/rcg.py", ["tests/test_rcg_write.py", "tests/test_rcg_fuzz.py"]),
+}
+CAUGHT = {"killed", "timeout", "segfault", "caught by type check"}
+
+
+def _status(code) -> str:
+    from mutmut.stats import status_by_exit_code
+
+    return status_by_exit_code[code]
+
+
+def _toml_list(values) -> str:
+    return json.dumps([str(v) for v in values])  # a JSON list of strings is a TOML array
+
+
+def _pyproject(target: str, tests: list[str]) -> str:
+    """The project's pyproject with ``[tool.mutmut]`` narrowed to one module and its tests."""
+    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    base = tomllib.loads(text).get("tool", {}).get("mutmut", {})
+    text = re.sub(r"(?ms)^\[tool\.mutmut\]\n.*?(?=^\[)", "", text)
+    cfg = {**base, "only_mutate": [target], "pytest_add_cli_args_test_selection": tests}
+    lines = ["[tool.mutmut]"] + [f"{k} = {_toml_list(v) if isinstance(v, list) else json.dumps(v)}"
+                                 for k, v in cfg.items()]
+    return text + "\n" + "\n".join(lines) + "\n"
+
+
+def _scratch(stage: str, name: str) -> Path:
+    target, tests = MODULES[name]
+    tests = tests + [t for t in NEW if t not in tests] if stage == "after" else tests
+    work = OUT / stage / name
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir(parents=True)
+    for folder in ("ss2d_env", "estimators", "tests"):
+        shutil.copytree(ROOT / folder, work / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    (work / "pyproject.toml").write_text(_pyproject(target, tests), encoding="utf-8")
+    return work
+
+
+def run(stage: str, names: list[str], minutes: float, workers: int) -> None:
+    """Run mutmut for each module in turn, stopping a module after ``minutes``."""
+    mutmut = Path(sys.executable).parent / "mutmut"
+    env = dict(os.environ, SS2D_SHARED_DATA=str(ROOT.parent / "shared" / "data"), NUMBA_NUM_THREADS="1",
+               OMP_NUM_THREADS="1")
+    for name in names:
+        work = _scratch(stage, name)
+        t0 = time.perf_counter()
+        with open(work / "mutmut.log", "w") as log:
+            proc = subprocess.Popen(["nice", "-n", "19", str(mutmut), "run", "--max-children", str(workers)],
+                                    cwd=work, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+            try:
+                proc.wait(timeout=minutes * 60)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGTERM)  # our own child's process group only
+                proc.wait()
+        print(f"{name}: {time.perf_counter() - t0:.0f} s, exit {proc.returncode}", flush=True)
+    report(stage, names)
+
+
+def counts(stage: str, name: str) -> dict:
+    """``{status: n}`` of one module's run, from mutmut's ``.meta`` files."""
+    target = MODULES[name][0]
+    meta = OUT / stage / name / "mutants" / (target + ".meta")
+    out: dict[str, int] = {}
+    if not meta.exists():
+        return out
+    for code in json.loads(meta.read_text(encoding="utf-8"))["exit_code_by_key"].values():
+        s = _status(code)
+        out[s] = out.get(s, 0) + 1
+    return out
+
+
+def survivors(stage: str, name: str) -> list[str]:
+    """Names of the mutants of one module that survived (``mutmut show NAME`` in its folder)."""
+    meta = OUT / stage / name / "mutants" / (MODULES[name][0] + ".meta")
+    if not meta.exists():
+        return []
+    codes = json.loads(meta.read_text(encoding="utf-8"))["exit_code_by_key"]
+    return sorted(k for k, c in codes.items() if _status(c) in ("survived", "no tests"))
+
+
+def report(stage: str, names: list[str]) -> None:
+    """Print killed / applicable per module."""
+    print(f"{'module':<10} {'file':<28} {'killed':>6} / {'applicable':<10} {'score':>6}  survived  no-tests  unchecked")
+    for name in names:
+        c = counts(stage, name)
+        if not c:
+            print(f"{name:<10} {MODULES[name][0]:<28} (no run)")
+            continue
+        killed = sum(n for s, n in c.items() if s in CAUGHT)
+        unchecked = c.get("not checked", 0) + c.get("check was interrupted by user", 0)
+        applicable = sum(c.values()) - unchecked
+        score = f"{100 * killed / applicable:5.1f}%" if applicable else "  -  "
+        print(f"{name:<10} {MODULES[name][0]:<28} {killed:>6} / {applicable:<10} {score:>6}  "
+              f"{c.get('survived', 0):>8}  {c.get('no tests', 0):>8}  {unchecked:>9}")
+
+
+def main(argv=None) -> None:
+    """Command line: ``run`` or ``report``."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("action", choices=("run", "report", "survivors"))
+    ap.add_argument("--stage", choices=("before", "after"), default="after")
+    ap.add_argument("--modules", default=",".join(MODULES), help="comma-separated names of MODULES")
+    ap.add_argument("--minutes", type=float, default=10.0, help="stop a module's run after this long")
+    ap.add_argument("--workers", type=int, default=1, help="mutmut --max-children (1-2 on a shared machine)")
+    args = ap.parse_args(argv)
+    names = [n for n in args.modules.split(",") if n]
+    unknown = [n for n in names if n not in MODULES]
+    if unknown:
+        raise SystemExit(f"unknown module(s) {unknown}; known {sorted(MODULES)}")
+    if args.action == "run":
+        run(args.stage, names, args.minutes, args.workers)
+    elif args.action == "report":
+        report(args.stage, names)
+    else:
+        for n in names:
+            print(n, *survivors(args.stage, n), sep="\n  ")
+
+
+if __name__ == "__main__":
+    main()
