@@ -1,0 +1,47 @@
+"""Train stable-baselines3 PPO on ``SS2DVision-v0`` and score it with ``evaluate_policy``.
+
+One player (left_9) learns its view width and neck angle (``neck_bins=5``: ``MultiDiscrete([3, 5])``);
+the reward is minus the weighted error [m] of its beliefs, so higher is better.
+
+    python docs/examples/sb3_ppo.py                          # 20 000 cycles, about 2 minutes
+    python docs/examples/sb3_ppo.py --timesteps 128 --cycles 64   # smoke run (tests/test_examples.py)
+
+Needs ``pip install 'ss2d-vision[rl]'`` (stable-baselines3, torch).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import gymnasium as gym
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+
+import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
+
+
+def main(timesteps: int, cycles: int, seed: int) -> float:
+    """Train for ``timesteps`` cycles on episodes of ``cycles`` cycles; the mean evaluation return."""
+    torch.set_num_threads(1)  # small MLPs: one thread is fastest
+    config = {"match": {"max_cycles": cycles}, "neck_bins": 5}
+    env = Monitor(gym.make("SS2DVision-v0", config=config))
+    n_steps = min(512, timesteps)
+    model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=min(64, n_steps), n_epochs=2, gamma=0.95,
+                seed=seed, verbose=0)
+    model.learn(total_timesteps=timesteps)
+    eval_env = Monitor(gym.make("SS2DVision-v0", config=config))
+    eval_env.reset(seed=seed + 10_000)  # held-out games: later resets continue this seed's stream
+    mean, std = evaluate_policy(model, eval_env, n_eval_episodes=2, deterministic=True)
+    print(f"mean_return={mean:.3f} std={std:.3f} cycles_per_episode={cycles}")
+    return mean
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--timesteps", type=int, default=20_000, help="training cycles")
+    parser.add_argument("--cycles", type=int, default=500, help="cycles per episode")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (evaluation: seed + 10000)")
+    a = parser.parse_args()
+    main(a.timesteps, a.cycles, a.seed)
