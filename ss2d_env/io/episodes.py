@@ -8,13 +8,21 @@ global frame, float64 so that the sensor can be replayed bit for bit): ``pos`` (
 into ``PLAY_MODES``) and ``score``. What each player saw is rebuilt exactly by
 :func:`replay_observations`: the sidecar keeps the sensor's own random stream seed, and the
 sensor is a pure function of the state and that stream. The sidecar also holds the params,
-the teams, the seed, the game index and the package version; it is written last, so a game
-with a sidecar is complete.
+the teams, the seed, the game index and the package version.
+
+Writing is atomic and ordered (:func:`write_episode`): the npz first, then the sidecar, each
+through a temp file and a rename, and the sidecar carries the SHA-256 of the npz bytes
+(``npz_sha256``). A killed writer therefore leaves either no sidecar or an old one that does not
+match the new npz, and :func:`read_episode` refuses both (a torn pair is detected). The npz
+bytes are a pure function of the arrays (fixed zip timestamps), so the same game gives the same
+file. :func:`read_episode` checks everything it reads (sidecar keys and version, array names,
+shapes and finiteness, the hash) and raises ``ValueError`` naming the file and the problem.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import io
 import json
 import os
@@ -28,14 +36,19 @@ from ..core.match import Match, MatchConfig, sense_and_track
 from ..core.params import ServerParams
 from ..core.referee import PLAY_MODES
 from ..core.tracker import Tracker
-from .atomic import atomic_write, atomic_write_text
+from .atomic import atomic_write_bytes, atomic_write_text
 
 __all__ = ["Episode", "record_game", "write_episode", "read_episode", "replay_observations", "episode_paths",
            "EPISODE_VERSION"]
 
 EPISODE_VERSION = 1
-_ARRAYS = {"pos": 3, "vel": 3, "body": 2, "neck": 2, "view_width": 2, "focus": 3, "saw": 2, "play_mode": 1,
-           "score": 2}
+# array name -> shape after the leading cycle axis (T+1)
+_ARRAYS = {"pos": (23, 2), "vel": (23, 2), "body": (23,), "neck": (23,), "view_width": (23,), "focus": (23, 2),
+           "saw": (23,), "play_mode": (), "score": (2,)}
+_FINITE = ("pos", "vel", "body", "neck", "focus")  # float arrays that must hold no NaN or inf
+_SIDECAR_KEYS = {"format": str, "version": int, "cycles": int, "sensor_seed": int, "params": dict}
+_HASH_KEY = "npz_sha256"  # written by write_episode, checked and dropped by read_episode
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # fixed timestamps: the npz bytes depend on the arrays only
 
 
 @dataclass
@@ -96,42 +109,96 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
     return Episode(rec, meta)
 
 
+def _npz_bytes(arrays: dict) -> bytes:
+    """The arrays as npz bytes (compressed, loadable by ``np.load``), with fixed zip timestamps."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asanyarray(value), allow_pickle=False)
+    return buf.getvalue()
+
+
 def write_episode(path: str | os.PathLike[str], episode: Episode) -> None:
-    """Write ``path`` (.npz) and its sidecar (.json) atomically, the sidecar last."""
+    """Write ``path`` (.npz) and its sidecar (.json) atomically, the sidecar last.
+
+    The sidecar holds the npz's SHA-256, so a pair torn by a kill between the two renames (a new
+    npz beside an old sidecar) is refused by :func:`read_episode` rather than read as one game.
+    """
     path = Path(path)
+    data = _npz_bytes(episode.arrays)
+    meta = {**episode.meta, _HASH_KEY: hashlib.sha256(data).hexdigest()}
+    atomic_write_bytes(path, data)
+    atomic_write_text(path.with_suffix(".json"), json.dumps(meta, indent=1))
 
-    def write(fh):
-        np.savez_compressed(fh, **episode.arrays)
 
-    atomic_write(path, write)
-    atomic_write_text(path.with_suffix(".json"), json.dumps(episode.meta, indent=1))
+def _read_sidecar(side: Path) -> dict:
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{side}: corrupt sidecar ({getattr(exc, 'msg', exc)})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{side}: corrupt sidecar (a JSON object expected, got {type(meta).__name__})")
+    if meta.get("format") != "ss2d-vision episode":
+        raise ValueError(f"{side}: not an ss2d-vision episode sidecar (format {meta.get('format')!r})")
+    for key, kind in _SIDECAR_KEYS.items():
+        if key not in meta:
+            raise ValueError(f"{side}: sidecar lacks the key {key!r}")
+        if not isinstance(meta[key], kind) or isinstance(meta[key], bool):
+            raise ValueError(f"{side}: sidecar key {key!r} must be a {kind.__name__}, got {meta[key]!r}")
+    if meta["version"] != EPISODE_VERSION:
+        raise ValueError(f"{side}: unknown episode version {meta['version']} (this reader knows {EPISODE_VERSION})")
+    if meta["cycles"] < 0:
+        raise ValueError(f"{side}: sidecar key 'cycles' must be >= 0, got {meta['cycles']}")
+    try:
+        ServerParams.from_mapping(meta["params"])
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{side}: bad params ({exc})") from None
+    return meta
 
 
 def read_episode(path: str | os.PathLike[str]) -> Episode:
-    """Read an episode; a missing sidecar, a corrupt or truncated file raises ``ValueError``."""
+    """Read and check an episode; any problem raises ``ValueError`` naming the file and the problem.
+
+    Refused: a missing, corrupt, ``null`` or incomplete sidecar, an unknown version, a truncated
+    or corrupt npz, an npz that is not the one the sidecar was written with (a torn pair), a
+    missing array or one whose shape disagrees with the sidecar's ``cycles``, NaN or inf states.
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist.
+        ValueError: any of the problems above.
+    """
     path = Path(path)
     side = path.with_suffix(".json")
     if not path.exists():
         raise FileNotFoundError(f"episode not found: {path}")
     if not side.exists():
         raise ValueError(f"{path}: no sidecar {side.name} (an unfinished or foreign file)")
+    meta = _read_sidecar(side)
+    data = path.read_bytes()
     try:
-        meta = json.loads(side.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{side}: corrupt sidecar ({exc.msg})") from None
-    if meta.get("format") != "ss2d-vision episode":
-        raise ValueError(f"{side}: not an ss2d-vision episode sidecar")
-    try:
-        with np.load(io.BytesIO(path.read_bytes()), allow_pickle=False) as z:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
         raise ValueError(f"{path}: corrupt or truncated episode ({exc})") from None
-    for name, ndim in _ARRAYS.items():
+    digest = meta.pop(_HASH_KEY, None)
+    if digest is not None and hashlib.sha256(data).hexdigest() != digest:
+        raise ValueError(f"{path}: the npz is not the one its sidecar {side.name} was written with "
+                         "(a torn pair or a modified file)")
+    n = meta["cycles"] + 1
+    for name, tail in _ARRAYS.items():
         if name not in arrays:
             raise ValueError(f"{path}: episode lacks the array {name!r}")
-        if arrays[name].ndim != ndim or len(arrays[name]) != meta["cycles"] + 1:
-            raise ValueError(f"{path}: array {name!r} has shape {arrays[name].shape}, expected "
-                             f"{ndim} dims and {meta['cycles'] + 1} cycles")
+        if arrays[name].shape != (n, *tail):
+            raise ValueError(f"{path}: array {name!r} has shape {arrays[name].shape}, expected {(n, *tail)} "
+                             f"(the sidecar says {meta['cycles']} cycles)")
+    for name in _FINITE:
+        bad = ~np.isfinite(arrays[name])
+        if bad.any():
+            t = int(np.argwhere(bad)[0][0])
+            raise ValueError(f"{path}: array {name!r} holds NaN or inf (first at cycle {t})")
     return Episode(arrays, meta)
 
 
