@@ -140,47 +140,49 @@ class WideScan(ViewPolicy):
 
 
 class SB3Policy(ViewPolicy):
-    """A trained stable-baselines3 policy (PPO or DQN ``.zip`` from experiments/train_view_*.py).
+    """A trained view policy (PPO or DQN from experiments/train_view_*.py), loaded without unpickling.
 
-    Its action space decides the meaning: Discrete(3) width, or MultiDiscrete([3, N]) width and
-    one of N neck angles in ``linspace(-90, 90, N)``. A flat Discrete(3 N) space (DQN) is read
-    as width ``a // N``, neck ``a % N``. If ``X.normalize.json`` lies beside ``X.zip`` (training
-    behind VecNormalize), observations are normalised with it first.
+    ``path``: ``X.safetensors`` (+ ``X.policy.json``, written by the training scripts beside
+    ``X.zip``) or a stable-baselines3 ``X.zip``, read by :mod:`ss2d_env.view.rl.policy_file`
+    (nothing from the file is executed; the actions are SB3's deterministic ones). Its action
+    space decides the meaning: Discrete(3) width, or MultiDiscrete([3, N]) width and one of N
+    neck angles in ``linspace(-90, 90, N)``. A flat Discrete(3 N) space (DQN) is read as width
+    ``a // N``, neck ``a % N``. If ``X.normalize.json`` lies beside (training behind
+    VecNormalize), observations are normalised with it first.
     """
 
     def __init__(self, path: str, name: str | None = None) -> None:
-        from stable_baselines3 import DQN, PPO
-
         from ss2d_env.envs.common import OBS_SIZE, neck_targets
         from ss2d_env.view.rl.normalize import ObsNormalizer, normalizer_path
+        from ss2d_env.view.rl.policy_file import load_policy
 
-        self.model = None
-        errors = []
-        for algo in (PPO, DQN):
-            try:
-                self.model = algo.load(path, device="cpu")
-                break
-            except Exception as exc:  # noqa: BLE001  (SB3 raises many kinds on a foreign or corrupt zip)
-                errors.append(f"{algo.__name__}: {type(exc).__name__}: {exc}")
-        if self.model is None:
-            raise ValueError(f"{path}: not a loadable stable-baselines3 PPO/DQN policy ({'; '.join(errors)})")
-        if self.model.observation_space.shape != (OBS_SIZE,):
-            raise ValueError(f"{path}: observation shape {self.model.observation_space.shape}, "
-                             f"SS2DVision-v0 has ({OBS_SIZE},)")
+        self.net = load_policy(path)
+        spec = self.net.spec
+        if spec.obs_size != OBS_SIZE:
+            raise ValueError(f"{path}: observation shape ({spec.obs_size},), SS2DVision-v0 has ({OBS_SIZE},)")
         self.name = name or str(path)
-        space = self.model.action_space
         norm = normalizer_path(path)
         self.normalize = ObsNormalizer.load(norm) if norm.exists() else None
-        self.flat_necks = 0
-        if hasattr(space, "nvec"):
-            self.necks = neck_targets(int(space.nvec[1])) if len(space.nvec) > 1 else None
-        elif int(space.n) > 3:
-            if space.n % 3:
-                raise ValueError(f"{path}: Discrete({space.n}) is not 3 widths x N necks")
-            self.flat_necks = int(space.n) // 3
+        if self.normalize is not None and self.normalize.mean.shape != (OBS_SIZE,):
+            raise ValueError(f"{norm}: normaliser of shape {self.normalize.mean.shape}, expected ({OBS_SIZE},)")
+        self.flat_necks, self.necks = 0, None
+        nvec = spec.nvec
+        if spec.multi:
+            if nvec[0] != 3 or len(nvec) > 2 or (len(nvec) == 2 and nvec[1] < 1):
+                raise ValueError(f"{path}: MultiDiscrete({list(nvec)}) is not [3] or [3, N] (width, neck)")
+            if len(nvec) == 2:
+                self.necks = neck_targets(nvec[1])
+        elif nvec[0] != 3:
+            if nvec[0] % 3:
+                raise ValueError(f"{path}: Discrete({nvec[0]}) is not 3 widths x N necks")
+            self.flat_necks = nvec[0] // 3
             self.necks = neck_targets(self.flat_necks)
-        else:
-            self.necks = None
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32)
+        if self.normalize is not None:
+            o = self.normalize(o)
+        return self.net(o)  # (B, 1) or (B, 2)
 
     def act(self, match, agent: int) -> tuple[int, float]:
         """The policy's action on the agent's observation."""
@@ -192,14 +194,12 @@ class SB3Policy(ViewPolicy):
         Use it in a plain env loop: ``env = gym.make("SS2DVision-v0", neck_bins=N)`` with the
         policy's N (``policy.neck_bins``); a flat DQN action is unflattened.
         """
-        o = np.asarray(obs, dtype=np.float32)
-        if self.normalize is not None:
-            o = self.normalize(o)
-        a, _ = self.model.predict(o, deterministic=True)
-        a = np.asarray(a)
+        a = self._actions(obs)
         if self.flat_necks:
-            return np.stack(np.divmod(a, self.flat_necks), axis=-1).astype(np.int64)
-        return a
+            a = np.concatenate(np.divmod(a, self.flat_necks), axis=1)
+        if a.shape[1] == 1:
+            a = a[:, 0]
+        return a[0] if np.ndim(obs) == 1 else a
 
     @property
     def neck_bins(self) -> int:
@@ -210,12 +210,8 @@ class SB3Policy(ViewPolicy):
         """One batched forward pass for several agents."""
         from ss2d_env.envs.common import observe
 
-        obs = np.stack([observe(match, a) for a in agents])
-        if self.normalize is not None:
-            obs = self.normalize(obs)
-        actions, _ = self.model.predict(obs, deterministic=True)
         out = []
-        for a in np.asarray(actions).reshape(len(agents), -1):
+        for a in self._actions(np.stack([observe(match, a) for a in agents])):
             if self.flat_necks:
                 w, n = divmod(int(a[0]), self.flat_necks)
                 out.append((w, float(self.necks[n])))
@@ -224,8 +220,9 @@ class SB3Policy(ViewPolicy):
         return out
 
 
-LEARNED_PATH = Path(__file__).parent / "data" / "learned_view.zip"  # DQN, left_9's estimation error
-LEARNED_TEAM_PATH = Path(__file__).parent / "data" / "learned_team_view.zip"  # team PPO, trained on beliefs
+# safetensors + .policy.json converted from the SB3 zips beside them (kept for fine-tuning)
+LEARNED_PATH = Path(__file__).parent / "data" / "learned_view.safetensors"  # DQN, left_9's estimation error
+LEARNED_TEAM_PATH = Path(__file__).parent / "data" / "learned_team_view.safetensors"  # team PPO, on beliefs
 
 
 def _shipped(path: Path, name: str) -> SB3Policy:
@@ -255,19 +252,17 @@ POLICIES = {"narrow": lambda: FixedWidth(0), "normal": lambda: FixedWidth(1), "w
 
 
 def make_policy(name: str) -> ViewPolicy:
-    """A baseline by name, or a trained policy by the path of its ``.zip``.
+    """A baseline by name, or a trained policy by the path of its ``.safetensors`` or SB3 ``.zip``.
 
     Shipped with the package (docs/view.md says how they were trained and what they measure):
-    ``learned`` (``data/learned_view.zip``, DQN, trained on left_9's estimation error) and
-    ``learned_team`` (``data/learned_team_view.zip``, one PPO policy for a whole team, trained
-    while the team played on its beliefs).
+    ``learned`` (``data/learned_view.safetensors``, DQN, trained on left_9's estimation error) and
+    ``learned_team`` (``data/learned_team_view.safetensors``, one PPO policy for a whole team,
+    trained while the team played on its beliefs). Policy files are read without unpickling.
     """
-    if name.endswith(".zip"):
-        import os
-
-        if not os.path.exists(name):
-            raise FileNotFoundError(f"policy file not found: {name}")
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"empty view policy name {name!r}; known: {sorted(POLICIES)} or a .safetensors/.zip path")
+    if name.endswith((".zip", ".safetensors")):
         return SB3Policy(name)
     if name not in POLICIES:
-        raise ValueError(f"unknown view policy {name!r}; known: {sorted(POLICIES)}")
+        raise ValueError(f"unknown view policy {name!r}; known: {sorted(POLICIES)} or a .safetensors/.zip path")
     return POLICIES[name]()
