@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
 from ss2d_env.core.match import Match, MatchConfig
-from ss2d_env.io.episodes import read_episode, record_game, replay_observations, write_episode
+from ss2d_env.io import episodes as episodes_mod
+from ss2d_env.io.episodes import Episode, read_episode, record_game, replay_observations, write_episode
 
 CFG = MatchConfig(max_cycles=150)
 
@@ -62,6 +65,96 @@ def test_bad_files(tmp_path, episode):
         replay_observations(episode, [0])
 
 
+def _edit_sidecar(path, change):
+    side = path.with_suffix(".json")
+    meta = json.loads(side.read_text())
+    change(meta)
+    side.write_text(json.dumps(meta))
+
+
+def _refused(path, *problem):
+    with pytest.raises(ValueError) as info:
+        read_episode(path)
+    msg = str(info.value)
+    assert path.stem in msg and "\n" not in msg, msg  # names the file, on one line
+    for p in problem:
+        assert p in msg, msg
+
+
+def test_same_episode_same_bytes(tmp_path, episode):
+    write_episode(tmp_path / "a.npz", episode)
+    write_episode(tmp_path / "b.npz", episode)
+    assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+
+
+@pytest.mark.parametrize("name, where", [("pos", np.nan), ("vel", np.inf), ("body", -np.inf), ("focus", np.nan)])
+def test_non_finite_states_are_refused(tmp_path, episode, name, where):
+    arrays = {k: v.copy() for k, v in episode.arrays.items()}
+    arrays[name][7, 3] = where
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, Episode(arrays, episode.meta))
+    _refused(path, repr(name), "NaN or inf", "cycle 7")
+
+
+@pytest.mark.parametrize("change, problem", [
+    (lambda m: m.update(version=99), "unknown episode version 99"),
+    (lambda m: m.update(cycles=m["cycles"] - 1), "'pos' has shape"),
+    (lambda m: m.pop("sensor_seed"), "lacks the key 'sensor_seed'"),
+    (lambda m: m.pop("params"), "lacks the key 'params'"),
+    (lambda m: m.update(cycles="150"), "'cycles' must be of type int"),
+    (lambda m: m["params"].update(no_such_param=1), "bad params"),
+    (lambda m: m.update(format="other"), "not an ss2d-vision episode sidecar"),
+])
+def test_bad_sidecars_are_refused(tmp_path, episode, change, problem):
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, episode)
+    _edit_sidecar(path, change)
+    _refused(path, problem)
+
+
+@pytest.mark.parametrize("text, problem", [("null", "a JSON object expected, got NoneType"),
+                                           ("[1, 2]", "a JSON object expected, got list"),
+                                           ("{not json", "corrupt sidecar"), ("\udcff", "corrupt sidecar")])
+def test_sidecars_that_are_not_objects(tmp_path, episode, text, problem):
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, episode)
+    path.with_suffix(".json").write_bytes(text.encode("utf-8", "surrogateescape"))
+    _refused(path, problem)
+
+
+def test_npz_not_matching_its_sidecar(tmp_path, episode):
+    path = tmp_path / "game_00000.npz"
+    arrays = {k: v for k, v in episode.arrays.items() if k != "saw"}
+    write_episode(path, Episode(arrays, episode.meta))
+    _refused(path, "lacks the array 'saw'")
+    short = {k: v[:-1] for k, v in episode.arrays.items()}
+    write_episode(path, Episode(short, episode.meta))
+    _refused(path, "'pos' has shape (150, 23, 2), expected (151, 23, 2)", "150 cycles")
+    write_episode(path, episode)
+    path.write_bytes(b"PK\x03\x04" + bytes(range(256)) * 4)
+    _refused(path, "corrupt or truncated")
+
+
+def test_a_torn_pair_is_refused(tmp_path, episode, monkeypatch):
+    """Killed between the two renames: the new npz beside the old sidecar is not read as one game."""
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, episode)
+    other = record_game(CFG, seed=6, game_index=3)
+
+    def killed(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(episodes_mod, "atomic_write_text", killed)
+    with pytest.raises(KeyboardInterrupt):
+        write_episode(path, other)
+    monkeypatch.undo()
+    _refused(path, "torn pair")
+    assert not list(tmp_path.glob(".tmp-*"))
+    write_episode(path, other)
+    np.testing.assert_array_equal(read_episode(path).arrays["pos"], other.arrays["pos"])
+
+
 def test_generate_is_resumable_and_deterministic(tmp_path):
     from ss2d_env.study.generate import generate
 
@@ -71,12 +164,14 @@ def test_generate_is_resumable_and_deterministic(tmp_path):
     first = (a / "game_00001.npz").read_bytes()
     (a / "game_00002.json").unlink()  # as if killed before the sidecar
     s2 = generate(3, a, cycles=40, workers=1, seed=4, progress=False)
-    assert s2["generated"] == 1 and s2["skipped_existing"] == 2
+    assert s2["generated"] == 1 and s2["skipped_existing"] == 2 and "no sidecar" in s2["regenerated"]["2"]
     b = tmp_path / "b"
     generate(3, b, cycles=40, workers=1, seed=4, progress=False)
     for i in range(3):
         ea, eb = read_episode(a / f"game_{i:05d}.npz"), read_episode(b / f"game_{i:05d}.npz")
         assert all(np.array_equal(ea.arrays[k], eb.arrays[k]) for k in ea.arrays)
+        for suffix in (".npz", ".json"):  # 2 workers then a resume with 1 = one uninterrupted worker, byte for byte
+            assert (a / f"game_{i:05d}{suffix}").read_bytes() == (b / f"game_{i:05d}{suffix}").read_bytes()
     assert (a / "game_00001.npz").read_bytes() == first
     assert not list(a.glob(".tmp-*"))
 

@@ -147,7 +147,7 @@ def _read_sidecar(side: Path) -> dict:
         if key not in meta:
             raise ValueError(f"{side}: sidecar lacks the key {key!r}")
         if not isinstance(meta[key], kind) or isinstance(meta[key], bool):
-            raise ValueError(f"{side}: sidecar key {key!r} must be a {kind.__name__}, got {meta[key]!r}")
+            raise ValueError(f"{side}: sidecar key {key!r} must be of type {kind.__name__}, got {meta[key]!r}")
     if meta["version"] != EPISODE_VERSION:
         raise ValueError(f"{side}: unknown episode version {meta['version']} (this reader knows {EPISODE_VERSION})")
     if meta["cycles"] < 0:
