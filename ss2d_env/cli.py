@@ -1,16 +1,151 @@
-"""The ``ss2d`` command: a thin dispatcher over library functions.
+"""ss2d: the command line of ss2d-vision, the RoboCup SS2D simulator with rcssserver 19's visual sensor.
 
-``ss2d fidelity predict IN OUT`` / ``ss2d fidelity score FILE`` (sensor against rcssserver),
-``ss2d bench env`` (speed), ``ss2d demo`` (a short game: score, sensing statistics, a picture).
+The module is a dispatcher: each command's logic is a function in its subpackage. Commands:
+fidelity (the sensor against recorded rcssserver see messages), bench (speed), generate, train,
+benchmark, pipeline (the CYRUS estimation study), rcg (real game logs), view (view policies),
+demo (a short game). A user error (a bad value, a missing file, a missing optional package) is
+one line on stderr, "ss2d: error: ...", with exit status 2; an interrupt is exit status 130.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
-__all__ = ["main"]
+__all__ = ["main", "build_parser", "positive_int", "positive_float"]
+
+_SB3_POLICIES = ("learned", "learned_team")  # shipped policies that load a stable-baselines3 model (+ any .zip)
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return value
+
+
+def _items(text: str) -> list[str]:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise argparse.ArgumentTypeError(f"must be a non-empty comma-separated list, got {text!r}")
+    return items
+
+
+def _name_list(known, what: str, also=lambda name: False):
+    """An argparse type: a comma list whose items are in ``known()`` or pass ``also``."""
+
+    def parse(text: str) -> list[str]:
+        items = _items(text)
+        for item in items:
+            if item not in known() and not also(item):
+                raise argparse.ArgumentTypeError(f"unknown {what} {item!r}; known: {', '.join(known())}")
+        return items
+
+    return parse
+
+
+def _player(text: str) -> int:
+    from .core.constants import player_index
+
+    try:
+        return player_index(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _players(text: str) -> list[int]:
+    return [_player(t) for t in _items(text)]
+
+
+def _player_names(text: str) -> list[str]:
+    """``left_9,20`` -> ``["l_9", "r_9"]``: the names of the real games' per-player files."""
+    return [("l" if i <= 11 else "r") + f"_{(i - 1) % 11 + 1}" for i in _players(text)]
+
+
+def _teams(text: str) -> tuple[str, str]:
+    from .study.generate import parse_teams
+
+    try:
+        return parse_teams(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _frames(text: str) -> tuple[int, int]:
+    first, sep, stop = text.partition(":")
+    try:
+        frames = (int(first), int(stop))
+    except ValueError:
+        frames = None
+    if not sep or frames is None or not 0 <= frames[0] < frames[1]:
+        raise argparse.ArgumentTypeError(f"must be FIRST:STOP with 0 <= FIRST < STOP, got {text!r}")
+    return frames
+
+
+def _estimators() -> list[str]:
+    from estimators.base import known_estimators
+
+    return known_estimators()
+
+
+def _online() -> list[str]:
+    from estimators.base import online_estimators
+
+    return list(online_estimators())
+
+
+def _is_target(name: str) -> bool:  # a "module:Class" estimator
+    return ":" in name
+
+
+def _policies() -> list[str]:
+    from .view.policies import POLICIES
+
+    return list(POLICIES)
+
+
+def _conditions() -> list[str]:
+    return ["true_state", *_policies()]
+
+
+def _is_zip(name: str) -> bool:
+    return name.endswith(".zip")
+
+
+def _require_for_estimators(names: list[str], what: str) -> None:
+    from estimators.base import learned_estimators
+
+    from .tools.extras import require
+
+    if any(n in learned_estimators() for n in names):
+        require("torch", "torch", what=f"{what} with a learned estimator")
+        require("safetensors", "torch", what=f"{what} with a learned estimator")
+
+
+def _require_for_policies(names: list[str], out, what: str) -> None:
+    from .tools.extras import require
+
+    if any(n in _SB3_POLICIES or _is_zip(n) for n in names):
+        require("stable_baselines3", "rl", what=f"{what} with a learned policy")
+    if out:
+        require("matplotlib", "render", what=f"{what} --out")
 
 
 def _fidelity_predict(args) -> int:
@@ -25,40 +160,24 @@ def _fidelity_score(args) -> int:
     from .realgames.sensor_fidelity import format_report, read_records, score_records
 
     rep = score_records(read_records(args.recorded), seed=args.seed)
-    if args.json:
-        print(json.dumps(rep.as_dict()))
-    else:
-        print(format_report(rep))
+    print(json.dumps(rep.as_dict()) if args.json else format_report(rep))
     return 0
 
 
 def _bench_env(args) -> int:
-    from .tools.speed import bench_env
+    from .tools.speed import bench_env, format_bench_env, profile_game
 
     if args.profile:
-        import cProfile
-        import pstats
-
-        from .core.match import Match, MatchConfig
-
-        match = Match(MatchConfig(max_cycles=args.cycles), seed=args.seed)
-        prof = cProfile.Profile()
-        prof.enable()
-        while not match.done:
-            match.step()
-        prof.disable()
-        pstats.Stats(prof).sort_stats("tottime").print_stats(15)
+        print(profile_game(cycles=args.cycles, seed=args.seed))
     res = bench_env(cycles=args.cycles, seed=args.seed)
-    print(f"full game (22 observers sensing + tracking): {res['full_game_cycles_per_s']:.0f} cycles/s")
-    print(f"SS2DVision-v0:                               {res['gym_steps_per_s']:.0f} steps/s")
-    print(f"PettingZoo parallel env (22 agents):         {res['parallel_steps_per_s']:.0f} steps/s")
+    print(format_bench_env(res))
     if args.json:
         print(json.dumps(res))
     return 0
 
 
 def _generate(args) -> int:
-    from .study.generate import generate, generate_from_rcg, parse_teams
+    from .study.generate import generate, generate_from_rcg
 
     if args.from_rcg:
         res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed)
@@ -66,7 +185,11 @@ def _generate(args) -> int:
         return 0
     if args.games is None:
         raise ValueError("--games is required (or --from-rcg DIR)")
-    res = generate(args.games, args.out, teams=parse_teams(args.teams), workers=args.workers, seed=args.seed,
+    if args.backend == "ray":
+        from .tools.extras import require
+
+        require("ray", "ray", what="ss2d generate --backend ray")
+    res = generate(args.games, args.out, teams=args.teams, workers=args.workers, seed=args.seed,
                    cycles=args.cycles, backend=args.backend, ray_address=args.ray_address)
     print(f"{res['generated']} games written ({res['skipped_existing']} already there) to {args.out} "
           f"in {res['wall_s']} s with {res['workers']} workers"
@@ -75,116 +198,79 @@ def _generate(args) -> int:
 
 
 def _train(args) -> int:
-    from estimators.learned.models import PAPER_SIZES
-    from estimators.learned.train import TrainConfig, train
+    from .study.train import format_training, train_estimator
 
-    model = dict(PAPER_SIZES.get(args.estimator, {})) if args.paper_size else {}
-    if args.model_config:
-        model.update(json.loads(args.model_config))
-    observers = [int(o) for o in args.observers.split(",")] if args.observers else list(range(1, 23))
-    cfg = TrainConfig(estimator=args.estimator, data=args.data, out=args.out, epochs=args.epochs, batch=args.batch,
-                      lr=args.lr, patience=args.patience, seed=args.seed, max_games=args.max_games,
-                      threads=args.threads, observers=observers, model=model, device=args.device)
-    info = train(cfg)
-    print(f"saved {args.out}.safetensors (+ .json, .log.csv): best validation error "
-          f"{info['best_val_error_m']:.2f} m after {info['epochs_run']} epochs, "
-          f"{info['samples_per_s']:.0f} samples/s, {info['wall_s']:.0f} s")
+    info = train_estimator(args.estimator, args.data, args.out, epochs=args.epochs, batch=args.batch, lr=args.lr,
+                           patience=args.patience, seed=args.seed, max_games=args.max_games, threads=args.threads,
+                           observers=args.observers, paper_size=args.paper_size, device=args.device,
+                           model_config=args.model_config)
+    print(format_training(info, args.out))
     return 0
 
 
 def _benchmark(args) -> int:
+    from .tools.extras import require
+
+    require("matplotlib", "render", what="ss2d benchmark")
+    _require_for_estimators(args.estimators, "ss2d benchmark")
     from .study.accuracy import format_summary, run_benchmark
 
-    observers = [int(o) for o in args.observers.split(",")] if args.observers else None
-    summary = run_benchmark(args.data, [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
-                            checkpoint_dir=args.checkpoint_dir, observers=observers, max_games=args.max_games,
-                            min_n=args.min_n)
+    summary = run_benchmark(args.data, args.estimators, args.out, checkpoint_dir=args.checkpoint_dir,
+                            observers=args.observers, max_games=args.max_games, min_n=args.min_n)
     print(format_summary(summary))
     print(f"wrote {args.out}/summary.json, summary.md, errors_by_bucket.csv, heatmap_*.png, better_*.png")
     return 0
 
 
 def _pipeline(args) -> int:
-    from .study.accuracy import format_summary
-    from .study.pipeline import run_pipeline
+    from .study.pipeline import format_pipeline, run_pipeline
 
     res = run_pipeline(args.out, games=args.games, test_games=args.test_games, cycles=args.cycles,
                        epochs=args.epochs, seed=args.seed, workers=args.workers)
-    s = res["held_out"]
-    print("\nHeld-out games, players seen by left_9, mean error [m]:")
-    print(format_summary(s).split("### players: mean error [m] by distance")[0])
-    print(f"timings: {res['timings']}")
-    print(f"wrote {args.out}/pipeline.md and {args.out}/benchmark_*/ (summary.json, heatmaps, pairwise maps)")
+    print(format_pipeline(res, args.out))
     return 0
 
 
 def _rcg_check_sensor(args) -> int:
     from .realgames.check_sensor import check_sensor
+    from .realgames.replay import format_check_sensor
 
-    obs = [o.strip() for o in args.observers.split(",")] if args.observers else None
-    r = check_sensor(args.game_dir, obs, max_frames=args.max_frames)
-    if args.json:
-        print(json.dumps(r))
-        return 0
-    print(f"{r['messages']} see messages replayed: object lists {100 * r['object_lists']:.4f} %")
-    for cls in ("dist", "dir", "chg", "bodyhead"):
-        print(f"  {cls:9s} {100 * r[cls]:.4f} % of {r[cls + '_n']}")
-    for m in r["first_mismatches"][:10]:
-        print(f"  {m['observer']} frame {m['frame']} {m['what']}: recorded {m['recorded']} vs {m['predicted']}")
+    r = check_sensor(args.game_dir, args.observers, max_frames=args.max_frames)
+    print(json.dumps(r) if args.json else format_check_sensor(r))
     return 0
 
 
 def _rcg_compare_beliefs(args) -> int:
+    _require_for_estimators(args.estimators, "ss2d rcg compare-beliefs")
     from .realgames.compare_beliefs import compare_beliefs
     from .study.accuracy import format_summary
 
-    frames = tuple(int(v) for v in args.score_frames.split(":")) if args.score_frames else None
-    if frames is not None and (len(frames) != 2 or frames[0] >= frames[1]):
-        raise ValueError(f"--score-frames must be FIRST:STOP, got {args.score_frames!r}")
-    s = compare_beliefs(args.game_dir, [o.strip() for o in args.observers.split(",")],
-                        [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
-                        checkpoint_dir=args.checkpoint_dir, score_frames=frames)
+    s = compare_beliefs(args.game_dir, args.observers, args.estimators, args.out,
+                        checkpoint_dir=args.checkpoint_dir, score_frames=args.score_frames)
     print(format_summary(s))
     print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
     return 0
 
 
 def _rcg_replay(args) -> int:
-    import tempfile
+    from .tools.extras import require
 
-    from .io.episodes import write_episode
-    from .io.rcg import rcg_episodes
-    from .study.accuracy import format_summary, run_benchmark
+    require("matplotlib", "render", what="ss2d rcg replay")
+    _require_for_estimators(args.estimators, "ss2d rcg replay")
+    from .realgames.replay import replay_rcg
+    from .study.accuracy import format_summary
 
-    observers = [_observer_index(o) for o in args.observers.split(",")]
-    with tempfile.TemporaryDirectory() as tmp:
-        for i, ep in enumerate(rcg_episodes(args.game)):
-            write_episode(f"{tmp}/game_{i:05d}.npz", ep)
-        summary = run_benchmark(tmp, [e.strip() for e in args.estimators.split(",") if e.strip()], args.out,
-                                checkpoint_dir=args.checkpoint_dir, observers=observers, min_n=args.min_n)
+    summary = replay_rcg(args.game, args.estimators, args.out, observers=args.observers,
+                         checkpoint_dir=args.checkpoint_dir, min_n=args.min_n)
     print(format_summary(summary))
     print(f"wrote {args.out}/summary.json, heatmaps and pairwise maps")
     return 0
 
 
-def _observer_index(name: str) -> int:
-    """``left_9`` / ``l_9`` / ``9`` -> object index (1..22)."""
-    name = name.strip()
-    if name.isdigit():
-        return int(name)
-    side, unum = name.split("_")
-    if side not in ("l", "r", "left", "right") or not 1 <= int(unum) <= 11:
-        raise ValueError(f"observer must look like l_9, right_5 or 9, got {name!r}")
-    return int(unum) + (0 if side in ("l", "left") else 11)
-
-
 def _rcg_write(args) -> int:
-    from .io.episodes import read_episode
-    from .io.rcg import episode_frames, write_rcg
+    from .io.rcg import write_episode_rcg
 
-    ep = read_episode(args.episode)
-    n = write_rcg(args.out, episode_frames(ep), teams=tuple(ep.meta.get("team_names", ("TeamA", "TeamB"))),
-                  server_param=ep.meta.get("params"))
+    n = write_episode_rcg(args.episode, args.out)
     print(f"wrote {n} shows to {args.out} (ULG6, opens in soccerwindow2/rcssmonitor)")
     return 0
 
@@ -199,13 +285,12 @@ def _one_torch_thread() -> None:
 
 
 def _view_evaluate(args) -> int:
+    _require_for_policies(args.policy, args.out, "ss2d view evaluate")
     from .view.evaluate import evaluate_policies, format_table
 
     _one_torch_thread()
-
-    names = [n.strip() for n in args.policy.split(",") if n.strip()]
-    s = evaluate_policies(names, episodes=args.episodes, seed=args.seed, cycles=args.cycles,
-                          agent=_observer_index(args.agent), estimator=args.estimator, out=args.out)
+    s = evaluate_policies(args.policy, episodes=args.episodes, seed=args.seed, cycles=args.cycles,
+                          agent=args.agent, estimator=args.estimator, out=args.out)
     print(format_table(s))
     if args.out:
         print(f"wrote {args.out}/summary.json, summary.md, policies.png")
@@ -213,12 +298,11 @@ def _view_evaluate(args) -> int:
 
 
 def _view_goals(args) -> int:
+    _require_for_policies(args.policy, args.out, "ss2d view goals")
     from .view.goals import evaluate_goals, format_goals
 
     _one_torch_thread()
-
-    names = [n.strip() for n in args.policy.split(",") if n.strip()]
-    s = evaluate_goals(names, games=args.games, seed=args.seed, cycles=args.cycles, style=args.style,
+    s = evaluate_goals(args.policy, games=args.games, seed=args.seed, cycles=args.cycles, style=args.style,
                        estimator=args.estimator, workers=args.workers, out=args.out)
     print(format_goals(s))
     if args.out:
@@ -233,158 +317,199 @@ def _demo(args) -> int:
     return 0
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows "(default: X)" after every option whose default is a value (not None, not a False flag)."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False or action.required:
+            return action.help
+        return super()._get_help_string(action)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``ss2d: error: <message>``, exit status 2, no usage dump."""
+
+    def error(self, message):
+        """Print one line naming the problem and the help to read; exit 2."""
+        self.exit(2, f"ss2d: error: {message} (see: {self.prog} --help)\n")
+
+
+def _command(sub, name: str, help: str, func=None, description: str | None = None) -> argparse.ArgumentParser:
+    p = sub.add_parser(name, help=help, description=description or help[0].upper() + help[1:] + ".",
+                       formatter_class=_Help)
+    if func is not None:
+        p.set_defaults(func=func)
+    return p
+
+
+def _estimator_options(p, default: str = "last_seen,helios,kalman") -> None:
+    p.add_argument("--estimators", default=default, type=_name_list(_estimators, "estimator", _is_target),
+                   help=f"comma-separated estimators, of: {', '.join(_estimators())} (or module:Class)")
+    p.add_argument("--checkpoint-dir", default=None,
+                   help="folder with NAME.safetensors checkpoints of the learned estimators (ss2d train)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``ss2d``."""
-    parser = argparse.ArgumentParser(prog="ss2d", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    from . import __version__
 
-    fid = sub.add_parser("fidelity", help="check the sensor against recorded rcssserver see messages")
-    fsub = fid.add_subparsers(dest="action", required=True)
-    p = fsub.add_parser("predict", help="write the project's see message for each record")
+    parser = _Parser(prog="ss2d", description=__doc__.split("\n\n")[0].replace("\n", " "), formatter_class=_Help)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}",
+                        help="print the version of ss2d-vision and exit")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    fid = _command(sub, "fidelity", "check the sensor against recorded rcssserver see messages")
+    fsub = fid.add_subparsers(dest="action", required=True, metavar="ACTION")
+    p = _command(fsub, "predict", "write the project's see message for each record", _fidelity_predict)
     p.add_argument("input", help="records (.jsonl or .jsonl.gz, FORMAT.md of the rcssserver data)")
     p.add_argument("output", help="output .jsonl: {id, objects} per record")
     p.add_argument("--seed", type=int, default=0, help="seed of the random omissions")
-    p.set_defaults(func=_fidelity_predict)
-    p = fsub.add_parser("score", help="predict and compare with the recorded messages")
-    p.add_argument("recorded")
-    p.add_argument("--seed", type=int, default=0)
+    p = _command(fsub, "score", "predict and compare with the recorded messages", _fidelity_score)
+    p.add_argument("recorded", help="recorded see messages (.jsonl or .jsonl.gz)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random omissions")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_fidelity_score)
 
-    bench = sub.add_parser("bench", help="speed benchmarks")
-    bsub = bench.add_subparsers(dest="what", required=True)
-    p = bsub.add_parser("env", help="full-game cycles/s and env steps/s")
-    p.add_argument("--cycles", type=int, default=3000)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--profile", action="store_true", help="print where the time goes first")
+    bench = _command(sub, "bench", "speed benchmarks")
+    bsub = bench.add_subparsers(dest="what", required=True, metavar="WHAT")
+    p = _command(bsub, "env", "full-game cycles/s and env steps/s", _bench_env)
+    p.add_argument("--cycles", type=positive_int, default=3000, help="cycles of the timed game")
+    p.add_argument("--seed", type=int, default=0, help="game seed")
+    p.add_argument("--profile", action="store_true", help="first print where the time of one game goes (cProfile)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
-    p.set_defaults(func=_bench_env)
 
-    p = sub.add_parser("generate", help="record N games (episodes) for training and benchmarks")
-    p.add_argument("--games", type=int, default=None)
-    p.add_argument("--from-rcg", default=None, help="turn the real game logs below DIR into episodes instead")
+    from .core.teams.scripted import STYLES
+
+    styles = ", ".join(STYLES)
+    p = _command(sub, "generate", "record N games (episodes) for training and benchmarks", _generate)
+    p.add_argument("--games", type=positive_int, default=None, help="games to play (required unless --from-rcg)")
+    p.add_argument("--from-rcg", default=None, metavar="DIR",
+                   help="turn the real game logs below DIR into episodes instead")
     p.add_argument("--halves", action="store_true", help="with --from-rcg: one episode per half")
-    p.add_argument("--parts", type=int, default=1, help="with --from-rcg: cut each (half) into N episodes")
+    p.add_argument("--parts", type=positive_int, default=1, help="with --from-rcg: cut each (half) into N episodes")
     p.add_argument("--out", required=True, help="data folder (existing complete games are kept)")
-    p.add_argument("--teams", default="possession,pressing", help="left,right styles")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--cycles", type=int, default=None, help="cycles per game (default 6000)")
-    p.add_argument("--backend", choices=("process", "ray"), default="process")
+    p.add_argument("--teams", type=_teams, default="possession,pressing",
+                   help=f"left,right scripted styles, of: {styles}")
+    p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
+    p.add_argument("--seed", type=int, default=0, help="seed of game 0 (game i uses a seed derived from it)")
+    p.add_argument("--cycles", type=positive_int, default=None, help="cycles per game (default: 6000, a full game)")
+    p.add_argument("--backend", choices=("process", "ray"), default="process",
+                   help="where games run: a local process pool, or Ray (needs the ray extra)")
     p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
-    p.set_defaults(func=_generate)
 
-    p = sub.add_parser("train", help="train a learned estimator (dnn, lstm, joint) on episodes")
     from estimators.base import learned_estimators
 
-    p.add_argument("--estimator", required=True, choices=learned_estimators())
+    p = _command(sub, "train", f"train a learned estimator ({', '.join(learned_estimators())}) on episodes", _train)
+    p.add_argument("--estimator", required=True, choices=learned_estimators(), help="which model to train")
     p.add_argument("--data", required=True, help="folder of episodes (ss2d generate)")
     p.add_argument("--out", required=True, help="checkpoint path prefix (writes .safetensors, .json, .log.csv)")
-    p.add_argument("--epochs", type=int, default=8)
-    p.add_argument("--batch", type=int, default=256)
-    p.add_argument("--lr", type=float, default=1e-3)
-    p.add_argument("--patience", type=int, default=2)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--max-games", type=int, default=None)
-    p.add_argument("--threads", type=int, default=None, help="torch threads")
-    p.add_argument("--observers", default=None, help="object indices, e.g. 9,20 (default: all 22)")
+    p.add_argument("--epochs", type=positive_int, default=8, help="most epochs (early stopping may end sooner)")
+    p.add_argument("--batch", type=positive_int, default=256, help="batch size (samples, or sequences for lstm)")
+    p.add_argument("--lr", type=positive_float, default=1e-3, help="Adam learning rate")
+    p.add_argument("--patience", type=positive_int, default=2, help="epochs without validation gain before stopping")
+    p.add_argument("--seed", type=int, default=0, help="seed of the split, the weights and the batches")
+    p.add_argument("--max-games", type=positive_int, default=None, help="use only the first N games (default: all)")
+    p.add_argument("--threads", type=positive_int, default=None, help="torch threads (default: torch's choice)")
+    p.add_argument("--observers", type=_players, default=None,
+                   help="players whose world models give the rows, e.g. l_9,r_9 or 9,20 (default: all 22)")
     p.add_argument("--paper-size", action="store_true", help="CYRUS 2023 layer sizes (GPU advised)")
     p.add_argument("--device", default="cpu", help="torch device, e.g. cuda")
-    p.add_argument("--model-config", default=None, help='JSON overrides, e.g. \'{"hidden": [128, 64]}\'')
-    p.set_defaults(func=_train)
+    p.add_argument("--model-config", default=None,
+                   help='JSON object of model-size overrides, e.g. \'{"hidden": [128, 64]}\'')
 
-    p = sub.add_parser("benchmark", help="estimator errors by pos_count and distance, heatmaps, speed")
+    p = _command(sub, "benchmark", "estimator errors by pos_count and distance, heatmaps, speed", _benchmark)
     p.add_argument("--data", required=True, help="folder of held-out episodes")
-    p.add_argument("--estimators", default="last_seen,helios,kalman")
-    p.add_argument("--checkpoint-dir", default=None, help="folder with dnn/lstm/joint checkpoints")
-    p.add_argument("--out", required=True)
-    p.add_argument("--observers", default=None, help="object indices (default: 9, the paper's left_9)")
-    p.add_argument("--max-games", type=int, default=None)
-    p.add_argument("--min-n", type=int, default=30, help="rows a heatmap bin needs (else black)")
-    p.set_defaults(func=_benchmark)
+    _estimator_options(p)
+    p.add_argument("--out", required=True, help="output folder (summary.json, summary.md, heatmaps)")
+    p.add_argument("--observers", type=_players, default=None,
+                   help="observers scored, e.g. l_9,r_9 or 9,20 (default: l_9, the paper's)")
+    p.add_argument("--max-games", type=positive_int, default=None, help="use only the first N games (default: all)")
+    p.add_argument("--min-n", type=positive_int, default=30, help="rows a heatmap bin needs (else black)")
 
-    p = sub.add_parser("pipeline", help="the whole study on a small default: generate, train, benchmark")
-    p.add_argument("--out", default="out/pipeline")
-    p.add_argument("--games", type=int, default=8, help="training games")
-    p.add_argument("--test-games", type=int, default=2, help="held-out games and unseen-style games (each)")
-    p.add_argument("--cycles", type=int, default=3000)
-    p.add_argument("--epochs", type=int, default=6)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=None)
-    p.set_defaults(func=_pipeline)
+    p = _command(sub, "pipeline", "the whole study on a small default: generate, train, benchmark", _pipeline)
+    p.add_argument("--out", default="out/pipeline", help="output folder")
+    p.add_argument("--games", type=positive_int, default=8, help="training games")
+    p.add_argument("--test-games", type=positive_int, default=2, help="held-out games and unseen-style games (each)")
+    p.add_argument("--cycles", type=positive_int, default=3000, help="cycles per game")
+    p.add_argument("--epochs", type=positive_int, default=6, help="most training epochs per model")
+    p.add_argument("--seed", type=int, default=0, help="seed of the games, splits and weights")
+    p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
 
-    rcg = sub.add_parser("rcg", help="rcssserver game logs: sensor replay, export")
-    rsub = rcg.add_subparsers(dest="action", required=True)
-    p = rsub.add_parser("check-sensor", help="replay a real game's true states through the sensor, "
-                        "compare with the see messages its players received")
+    rcg = _command(sub, "rcg", "rcssserver game logs: sensor replay, beliefs, study replay, export")
+    rsub = rcg.add_subparsers(dest="action", required=True, metavar="ACTION")
+    p = _command(rsub, "check-sensor", "replay a real game's true states through the sensor and compare with "
+                 "the see messages its players received", _rcg_check_sensor)
     p.add_argument("game_dir", help="folder in the layout of shared/data/helios_games/game1")
-    p.add_argument("--observers", default=None, help="e.g. l_9,r_5 (default: every see_*.csv.gz)")
-    p.add_argument("--max-frames", type=int, default=None)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=_rcg_check_sensor)
-    p = rsub.add_parser("compare-beliefs", help="estimators vs the real HELIOS world model on a real game")
-    p.add_argument("game_dir")
-    p.add_argument("--observers", default="l_9", help="e.g. l_9,r_9")
-    p.add_argument("--estimators", default="last_seen,helios,kalman")
-    p.add_argument("--checkpoint-dir", default=None)
-    p.add_argument("--out", required=True)
-    p.add_argument("--score-frames", default=None, help="FIRST:STOP frames to score (e.g. the second half)")
-    p.set_defaults(func=_rcg_compare_beliefs)
-    p = rsub.add_parser("replay", help="a game log's true states through the sensor, tracker and estimators")
+    p.add_argument("--observers", type=_player_names, default=None,
+                   help="players, e.g. l_9,r_5 (default: every see_*.csv.gz of the folder)")
+    p.add_argument("--max-frames", type=positive_int, default=None, help="replay only the first N frames")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p = _command(rsub, "compare-beliefs", "estimators vs the real HELIOS world model on a real game",
+                 _rcg_compare_beliefs)
+    p.add_argument("game_dir", help="folder in the layout of shared/data/helios_games/game1")
+    p.add_argument("--observers", type=_player_names, default="l_9",
+                   help="players with see_ and belief_ files, e.g. l_9,r_9")
+    _estimator_options(p)
+    p.add_argument("--out", required=True, help="output folder (summary.json, summary.md)")
+    p.add_argument("--score-frames", type=_frames, default=None, metavar="FIRST:STOP",
+                   help="score only these frames (e.g. the second half; default: all)")
+    p = _command(rsub, "replay", "a game log's true states through the sensor, tracker and estimators",
+                 _rcg_replay)
     p.add_argument("game", help="GAME.rcg or .rcg.gz")
-    p.add_argument("--observers", default="l_9")
-    p.add_argument("--estimators", default="last_seen,helios,kalman")
-    p.add_argument("--checkpoint-dir", default=None)
-    p.add_argument("--out", required=True)
-    p.add_argument("--min-n", type=int, default=30)
-    p.set_defaults(func=_rcg_replay)
-    p = rsub.add_parser("write", help="save a recorded ss2d-vision game (episode) as a ULG6 .rcg")
+    p.add_argument("--observers", type=_players, default="l_9", help="observers scored, e.g. l_9,r_9 or 9,20")
+    _estimator_options(p)
+    p.add_argument("--out", required=True, help="output folder (summary.json, heatmaps, pairwise maps)")
+    p.add_argument("--min-n", type=positive_int, default=30, help="rows a heatmap bin needs (else black)")
+    p = _command(rsub, "write", "save a recorded ss2d-vision game (episode) as a ULG6 .rcg", _rcg_write)
     p.add_argument("episode", help="game_NNNNN.npz from ss2d generate")
-    p.add_argument("out", help="output .rcg")
-    p.set_defaults(func=_rcg_write)
+    p.add_argument("out", help="output .rcg (.rcg.gz compresses)")
 
-    view = sub.add_parser("view", help="view policies (where and how wide to look)")
-    vsub = view.add_subparsers(dest="action", required=True)
-    p = vsub.add_parser("evaluate", help="estimation error and width use of view policies")
-    p.add_argument("--policy", default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned,learned_team",
-                   help="comma-separated names (narrow normal wide round_robin random helios wide_scan learned "
-                        "learned_team) "
-                        "or a trained .zip")
-    p.add_argument("--episodes", type=int, default=3)
+    view = _command(sub, "view", "view policies (where and how wide to look)")
+    vsub = view.add_subparsers(dest="action", required=True, metavar="ACTION")
+    policies = ", ".join(_policies())
+    p = _command(vsub, "evaluate", "estimation error and width use of view policies", _view_evaluate)
+    p.add_argument("--policy", type=_name_list(_policies, "view policy", _is_zip),
+                   default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned,learned_team",
+                   help=f"comma-separated policies, of: {policies}, or a trained .zip")
+    p.add_argument("--episodes", type=positive_int, default=3, help="episodes per policy")
     p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
-    p.add_argument("--cycles", type=int, default=1000)
-    p.add_argument("--agent", default="left_9")
-    p.add_argument("--estimator", default="helios")
-    p.add_argument("--out", default=None)
-    p.set_defaults(func=_view_evaluate)
-    p = vsub.add_parser("goals", help="goals of a belief team looking with each policy vs a true-state team")
-    p.add_argument("--policy", default="true_state,normal,helios,learned,learned_team",
-                   help="conditions: true_state and/or view policies of the belief team")
-    p.add_argument("--games", type=int, default=4)
-    p.add_argument("--seed", type=int, default=500)
-    p.add_argument("--cycles", type=int, default=6000)
-    p.add_argument("--style", default="possession", help="scripted style of both teams")
-    p.add_argument("--estimator", default="helios", help="what the belief team's players estimate with")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--out", default=None)
-    p.set_defaults(func=_view_goals)
+    p.add_argument("--cycles", type=positive_int, default=1000, help="cycles per episode")
+    p.add_argument("--agent", type=_player, default="left_9", help="the looking player, e.g. l_9 or 9")
+    p.add_argument("--estimator", choices=_online(), default="helios", help="estimator whose error is scored")
+    p.add_argument("--out", default=None, help="output folder for summary.json, summary.md, policies.png")
+    p = _command(vsub, "goals", "goals of a belief team looking with each policy vs a true-state team", _view_goals)
+    p.add_argument("--policy", type=_name_list(_conditions, "condition", _is_zip),
+                   default="true_state,normal,helios,learned,learned_team",
+                   help=f"conditions of the belief team: true_state and/or view policies, of: {policies}")
+    p.add_argument("--games", type=positive_int, default=4, help="games per condition")
+    p.add_argument("--seed", type=int, default=500, help="first game seed")
+    p.add_argument("--cycles", type=positive_int, default=6000, help="cycles per game")
+    p.add_argument("--style", choices=tuple(STYLES), default="possession", help="scripted style of both teams")
+    p.add_argument("--estimator", choices=_online(), default="helios",
+                   help="what the belief team's players estimate with")
+    p.add_argument("--workers", type=positive_int, default=2, help="processes")
+    p.add_argument("--out", default=None, help="output folder for goals.json, goals.md, goals.png")
 
-    p = sub.add_parser("demo", help="a short game: score, sensing statistics and a picture")
-    p.add_argument("--cycles", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=0)
+    p = _command(sub, "demo", "a short game: score, sensing statistics and a picture", _demo)
+    p.add_argument("--cycles", type=positive_int, default=1000, help="cycles to play")
+    p.add_argument("--seed", type=int, default=0, help="game seed")
     p.add_argument("--out", default="out/demo", help="folder for demo.png and stats.json")
-    p.set_defaults(func=_demo)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``ss2d`` console script."""
-    args = build_parser().parse_args(argv)
+    """Entry point of the ``ss2d`` console script: run one command, 0 on success, 2 on a user error."""
+    from .tools.extras import MissingExtra
+
     try:
+        args = build_parser().parse_args(argv)
         return args.func(args)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"ss2d: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError, MissingExtra) as exc:
+        message = " ".join(str(exc).split("\n")) or type(exc).__name__
+        print(f"ss2d: error: {message}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("ss2d: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -70,3 +70,57 @@ def test_demo_writes_outputs(tmp_path):
 def test_cli_errors(args):
     res = ss2d(*args, check=False)
     assert res.returncode == 2 and "error" in res.stderr
+
+
+def test_bench_env_profile_prints_the_profile_first():
+    res = ss2d("bench", "env", "--cycles", "50", "--profile")
+    out = res.stdout
+    assert "tottime" in out and "match.py" in out
+    assert out.index("tottime") < out.index("full game (22 observers")
+
+
+def test_rcg_write_of_a_generated_game(tmp_path):
+    from ss2d_env.io.rcg import read_rcg
+    from ss2d_env.study.generate import generate
+
+    generate(1, tmp_path / "data", cycles=40, workers=1, progress=False)
+    episode = next((tmp_path / "data").glob("game_*.npz"))
+    res = ss2d("rcg", "write", str(episode), str(tmp_path / "g.rcg"))
+    header, frames = read_rcg(tmp_path / "g.rcg")
+    n = len(list(frames))
+    assert f"wrote {n} shows" in res.stdout and n >= 40
+    bad = ss2d("rcg", "write", str(episode), str(episode), check=False)
+    assert bad.returncode == 2 and "input" in bad.stderr and episode.stat().st_size > 0
+
+
+def test_replay_rcg_refuses_before_any_work(tmp_path):
+    from ss2d_env.realgames.replay import replay_rcg
+
+    game = tmp_path / "g.rcg.gz"
+    game.write_bytes((DATA / "game1_first200.rcg.gz").read_bytes())
+    with pytest.raises(ValueError, match="existing file"):
+        replay_rcg(game, ["helios"], game)
+    assert game.read_bytes() == (DATA / "game1_first200.rcg.gz").read_bytes()
+    with pytest.raises(ValueError, match="observer|player"):
+        replay_rcg(game, ["helios"], tmp_path / "o", observers=["ball"])
+    with pytest.raises(FileNotFoundError, match="none.rcg"):
+        replay_rcg(tmp_path / "none.rcg", ["helios"], tmp_path / "o")
+    assert not (tmp_path / "o").exists()
+
+
+def test_format_pipeline_and_check_sensor():
+    from ss2d_env.realgames.replay import format_check_sensor
+    from ss2d_env.study.pipeline import format_pipeline
+
+    cell = {"a": {"mean": 1.25, "n": 7}}
+    summary = {"speed_ms": {"a": 0.5}, **{obj: {"pos_count": {"0": cell}, "distance": {"0-10": cell}}
+                                          for obj in ("players", "ball")}}
+    text = format_pipeline({"held_out": summary, "timings": {"total_s": 3.0}}, "OUT")
+    assert "| 0 | 7 | 1.25 |" in text and "by distance" not in text
+    assert "timings: {'total_s': 3.0}" in text and "wrote OUT/pipeline.md" in text
+    r = {"messages": 4, "object_lists": 0.5, **{c: 1.0 for c in ("dist", "dir", "chg", "bodyhead")},
+         **{c + "_n": 9 for c in ("dist", "dir", "chg", "bodyhead")},
+         "first_mismatches": [{"observer": "l_9", "frame": 3, "what": "dist", "recorded": 1, "predicted": 2}] * 12}
+    lines = format_check_sensor(r).splitlines()
+    assert lines[0] == "4 see messages replayed: object lists 50.0000 %"
+    assert lines[1] == "  dist      100.0000 % of 9" and len(lines) == 1 + 4 + 10

@@ -19,8 +19,11 @@ from pathlib import Path
 from ss2d_env.io.atomic import atomic_write_text
 from ss2d_env.study.accuracy import format_summary, run_benchmark
 from ss2d_env.study.generate import generate
+from ss2d_env.tools.extras import require
 
-__all__ = ["run_pipeline"]
+__all__ = ["run_pipeline", "format_pipeline", "PIPELINE_EXTRA"]
+
+PIPELINE_EXTRA = {"torch": "study", "safetensors": "study", "matplotlib": "study"}  # module -> extra installing it
 
 SMALL_MODELS = {"dnn": {}, "lstm": {}, "joint": {"d_model": 48, "heads": 4, "layers": 2}}  # trained, small sizes
 ESTIMATORS = ["last_seen", "helios", "kalman", *SMALL_MODELS]
@@ -29,7 +32,13 @@ ESTIMATORS = ["last_seen", "helios", "kalman", *SMALL_MODELS]
 def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games: int = 2, cycles: int = 3000,
                  epochs: int = 6, seed: int = 0, workers: int | None = None, observers: list[int] | None = None,
                  progress: bool = True) -> dict:
-    """Generate, train, benchmark; return {"held_out": summary, "unseen_style": summary}."""
+    """Generate, train, benchmark; return {"held_out": summary, "unseen_style": summary}.
+
+    Needs torch, safetensors and matplotlib (``pip install 'ss2d-vision[study]'``): checked first,
+    before any game is played (``MissingExtra``).
+    """
+    for module, extra in PIPELINE_EXTRA.items():
+        require(module, extra, what="ss2d pipeline")
     from estimators.learned.train import TrainConfig, train
 
     out = Path(out)
@@ -77,3 +86,11 @@ def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games
                                                          "observers": observers}, indent=1, default=str))
     return {"held_out": results["held_out"], "unseen_style": results["unseen_style"], "trained": trained,
             "timings": timings}
+
+
+def format_pipeline(res: dict, out: str | Path) -> str:
+    """The held-out table by pos_count (mean error [m] of players seen by the observers), timings, outputs."""
+    table = format_summary(res["held_out"]).split("### players: mean error [m] by distance")[0]
+    return (f"Held-out games, players seen by the observers, mean error [m]:\n{table}\n"
+            f"timings: {res['timings']}\n"
+            f"wrote {out}/pipeline.md and {out}/benchmark_*/ (summary.json, heatmaps, pairwise maps)")

@@ -16,6 +16,8 @@ from tqdm import tqdm
 
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.io.atomic import atomic_write_text
+from ss2d_env.io.paths import check_output_dir
+from ss2d_env.tools.extras import require
 
 __all__ = ["run_demo"]
 
@@ -24,9 +26,14 @@ _BUCKETS = ((0, 0, "0"), (1, 1, "1"), (2, 2, "2"), (3, 3, "3"), (4, 5, "4-5"), (
 
 
 def run_demo(cycles: int = 1000, seed: int = 0, out: str = "out/demo", observer: int = 9) -> dict:
-    """Play, print a summary table, write ``demo.png`` and ``stats.json`` into ``out``."""
+    """Play, print a summary table, write ``demo.png`` and ``stats.json`` into ``out``.
+
+    Needs matplotlib (``pip install 'ss2d-vision[render]'``), checked before the game is played.
+    """
     if cycles < 1:
         raise ValueError(f"cycles must be >= 1, got {cycles}")
+    require("matplotlib", "render", what="ss2d demo")
+    check_output_dir(out)
     match = Match(MatchConfig(max_cycles=cycles), seed=seed)
     widths = np.zeros(3)
     sees = np.zeros(3)
@@ -63,14 +70,11 @@ def run_demo(cycles: int = 1000, seed: int = 0, out: str = "out/demo", observer:
         print(f"  {k:>9s} {mean:>9s} {v['n']:>7d}")
     os.makedirs(out, exist_ok=True)
     atomic_write_text(os.path.join(out, "stats.json"), json.dumps(stats, indent=2))
-    try:
-        from ss2d_env.envs.render import FieldRenderer
+    from ss2d_env.envs.render import FieldRenderer
 
-        r = FieldRenderer()
-        frame = r.draw(match, observer)
-        r.plt.imsave(os.path.join(out, "demo.png"), frame)
-        r.close()
-        print(f"wrote {out}/demo.png and {out}/stats.json")
-    except ImportError:
-        print(f"wrote {out}/stats.json (install matplotlib for demo.png)")
+    r = FieldRenderer()
+    frame = r.draw(match, observer)
+    r.plt.imsave(os.path.join(out, "demo.png"), frame)
+    r.close()
+    print(f"wrote {out}/demo.png and {out}/stats.json")
     return stats

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-__all__ = ["MissingExtra", "require", "EXTRA_OF"]
+__all__ = ["MissingExtra", "require", "EXTRA_OF", "TORCH_EXTRAS"]
 
 EXTRA_OF = {  # module -> the ss2d-vision extra that installs it
     "matplotlib": "render",
@@ -17,10 +17,10 @@ EXTRA_OF = {  # module -> the ss2d-vision extra that installs it
     "safetensors": "torch",
     "stable_baselines3": "rl",
     "ray": "ray",
-    "supersuit": "rl",
     "tyro": "experiments",
     "mutmut": "dev",
 }
+TORCH_EXTRAS = ("torch", "study", "rl", "experiments", "dev")  # extras that pull torch (a CUDA build by default)
 
 
 class MissingExtra(ImportError):
@@ -37,6 +37,7 @@ def require(module: str, extra: str | None = None, *, what: str | None = None) -
             raise  # a broken installation of something else: keep the real error
         extra = extra or EXTRA_OF.get(top, "dev")
         need = f"{what} needs {top}" if what else f"{top} is not installed"
-        raise MissingExtra(f"{need}: pip install 'ss2d-vision[{extra}]' (CPU torch first: "
-                           "pip install torch --index-url https://download.pytorch.org/whl/cpu)"
-                           if extra in ("torch", "rl") else f"{need}: pip install 'ss2d-vision[{extra}]'") from None
+        hint = f"{need}: pip install 'ss2d-vision[{extra}]'"
+        if extra in TORCH_EXTRAS:
+            hint += " (CPU torch first: pip install torch --index-url https://download.pytorch.org/whl/cpu)"
+        raise MissingExtra(hint) from None

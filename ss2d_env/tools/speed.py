@@ -8,11 +8,39 @@ import numpy as np
 
 from ss2d_env.core.match import Match, MatchConfig
 
-__all__ = ["bench_env"]
+__all__ = ["bench_env", "profile_game", "format_bench_env"]
+
+
+def profile_game(cycles: int = 3000, seed: int = 0, top: int = 15) -> str:
+    """Play ``cycles`` cycles of one game under cProfile; the ``top`` functions by own time, as text."""
+    import cProfile
+    import io
+    import pstats
+
+    if cycles < 1 or top < 1:
+        raise ValueError(f"cycles and top must be >= 1, got cycles={cycles}, top={top}")
+    match = Match(MatchConfig(max_cycles=cycles), seed=seed)
+    prof = cProfile.Profile()
+    prof.enable()
+    while not match.done:
+        match.step()
+    prof.disable()
+    buf = io.StringIO()
+    pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(top)
+    return buf.getvalue()
+
+
+def format_bench_env(res: dict) -> str:
+    """The three rates of :func:`bench_env` as aligned lines (cycles/s of the core, steps/s of the fronts)."""
+    return (f"full game (22 observers sensing + tracking): {res['full_game_cycles_per_s']:.0f} cycles/s\n"
+            f"SS2DVision-v0:                               {res['gym_steps_per_s']:.0f} steps/s\n"
+            f"PettingZoo parallel env (22 agents):         {res['parallel_steps_per_s']:.0f} steps/s")
 
 
 def bench_env(cycles: int = 3000, seed: int = 0) -> dict:
     """Measure full-game cycles/s (22 observers sensing + tracking), gym and PettingZoo steps/s."""
+    if cycles < 1:
+        raise ValueError(f"cycles must be >= 1, got {cycles}")
     import gymnasium as gym
 
     from ss2d_env import parallel_env
