@@ -16,7 +16,10 @@ from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
 
 from .models import ModelConfig, build_model
 
-__all__ = ["save_checkpoint", "load_checkpoint", "checkpoint_paths"]
+__all__ = ["save_checkpoint", "load_checkpoint", "checkpoint_paths", "FORMAT", "VERSION"]
+
+FORMAT = "ss2d-vision estimator"
+VERSION = 1  # checkpoints written before versions were recorded carry none and read as 1
 
 
 def checkpoint_paths(path: str | os.PathLike[str]) -> tuple[Path, Path]:
@@ -28,14 +31,16 @@ def checkpoint_paths(path: str | os.PathLike[str]) -> tuple[Path, Path]:
 
 
 def save_checkpoint(path, model: torch.nn.Module, cfg: ModelConfig, info: dict | None = None) -> Path:
-    """Write weights and config; return the weights path."""
+    """Write weights and config (strict JSON); return the weights path. NaN/inf weights are refused."""
     from safetensors.torch import save
 
     weights, config = checkpoint_paths(path)
     state = {k: v.detach().contiguous().cpu() for k, v in model.state_dict().items()}
+    _check_finite(state, weights)
+    text = json.dumps({"format": FORMAT, "version": VERSION, "model": cfg.to_dict(), "info": info or {}}, indent=1,
+                      allow_nan=False, default=str)
     atomic_write_bytes(weights, save(state))
-    atomic_write_text(config, json.dumps({"format": "ss2d-vision estimator", "model": cfg.to_dict(),
-                                          "info": info or {}}, indent=1))
+    atomic_write_text(config, text)
     return weights
 
 
@@ -50,13 +55,23 @@ def load_checkpoint(path) -> tuple[torch.nn.Module, ModelConfig, dict]:
             raise FileNotFoundError(f"checkpoint file not found: {f}")
     try:
         meta = json.loads(config.read_text(encoding="utf-8"))
-        cfg = ModelConfig(**meta["model"])
-    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"{config}: corrupt checkpoint config ({exc})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        fmt = meta.get("format") if isinstance(meta, dict) else None
+        raise ValueError(f"{config}: unknown checkpoint format {fmt!r} (expected {FORMAT!r})")
+    if meta.get("version", 1) != VERSION:
+        raise ValueError(f"{config}: unsupported checkpoint version {meta.get('version')!r} "
+                         f"(this package reads version {VERSION})")
+    try:
+        cfg = ModelConfig.from_dict(meta["model"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{config}: {exc}") from None
     try:
         state = load(weights.read_bytes())
     except (SafetensorError, ValueError, OSError) as exc:
         raise ValueError(f"{weights}: corrupt or truncated checkpoint ({exc})") from None
+    _check_finite(state, weights)
     model = build_model(cfg)
     try:
         model.load_state_dict(state, strict=True)
@@ -64,3 +79,10 @@ def load_checkpoint(path) -> tuple[torch.nn.Module, ModelConfig, dict]:
         raise ValueError(f"{weights}: weights do not match the config in {config.name} ({exc})") from None
     model.eval()
     return model, cfg, meta.get("info", {})
+
+
+def _check_finite(state: dict, path) -> None:
+    """Raise ``ValueError`` naming the file and the first tensor holding NaN or inf values."""
+    for k, v in state.items():
+        if v.is_floating_point() and not torch.isfinite(v).all():
+            raise ValueError(f"{path}: tensor {k} holds NaN or inf values (a diverged training?)")

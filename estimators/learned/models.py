@@ -6,7 +6,7 @@ pitch, as a correction added to the last seen position (``residual``) or directl
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import torch
 from torch import nn
@@ -30,9 +30,42 @@ class ModelConfig:
     window: int = 5  # joint: cycles of history per token (CYRUS's LSTM window)
     residual: bool = True  # predict a correction to the last seen position
 
+    def __post_init__(self) -> None:
+        if self.kind not in MODEL_KINDS:
+            raise ValueError(f"model kind must be one of {', '.join(MODEL_KINDS)}, got {self.kind!r}")
+        if not isinstance(self.hidden, (list, tuple)) or not all(_positive_int(h) for h in self.hidden):
+            raise ValueError(f"model key 'hidden' must be a list of integers >= 1, got {self.hidden!r}")
+        for key in ("lstm_hidden", "dense", "d_model", "heads", "layers", "window"):
+            if not _positive_int(getattr(self, key)):
+                raise ValueError(f"model key {key!r} must be an integer >= 1, got {getattr(self, key)!r}")
+        if not isinstance(self.residual, bool):
+            raise ValueError(f"model key 'residual' must be true or false, got {self.residual!r}")
+        if self.d_model % self.heads:
+            raise ValueError(f"model key 'd_model' ({self.d_model}) must be a multiple of 'heads' ({self.heads})")
+        self.hidden = list(self.hidden)
+
+    @classmethod
+    def from_dict(cls, d, kind: str | None = None) -> ModelConfig:
+        """From a mapping (a checkpoint's or ``--model-config``'s); ValueError naming an unknown key."""
+        if not isinstance(d, dict):
+            raise ValueError(f"model config must be a JSON object, got {type(d).__name__}")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown model key(s) {unknown}; known: {sorted(known - {'kind'})}")
+        if kind is not None:
+            if d.get("kind", kind) != kind:
+                raise ValueError(f"model key 'kind' is {d['kind']!r}, the estimator is {kind!r}")
+            d = {**d, "kind": kind}
+        return cls(**d)
+
     def to_dict(self) -> dict:
         """JSON-ready."""
         return asdict(self)
+
+
+def _positive_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 1
 
 
 # the CYRUS 2023 sizes (DESIGN.md section 7): use as --config overrides for paper-size runs

@@ -14,6 +14,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,9 +25,10 @@ from tqdm import tqdm
 
 from ss2d_env.io.atomic import atomic_write_text
 from ss2d_env.io.episodes import episode_paths, read_episode, replay_observations
+from ss2d_env.io.paths import check_output_file
 
 from ..base import COUNT_MAX
-from .checkpoint import save_checkpoint
+from .checkpoint import checkpoint_paths, save_checkpoint
 from .features import SCALE, features_from_replay, own_order, targets_from_truth
 from .models import MODEL_KINDS, ModelConfig, build_model
 
@@ -66,6 +68,29 @@ class TrainConfig:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
         if not self.observers or min(self.observers) < 1 or max(self.observers) > 22:
             raise ValueError(f"observers must be object indices 1..22, got {self.observers}")
+        if not (isinstance(self.lr, (int, float)) and math.isfinite(self.lr) and self.lr > 0):
+            raise ValueError(f"lr must be a finite number > 0, got {self.lr!r}")
+        if self.sample_every < 1 or not 0 <= self.burn_in < self.chunk:
+            raise ValueError(f"need sample_every >= 1 and 0 <= burn_in < chunk, got {self.sample_every}, "
+                             f"{self.burn_in}, {self.chunk}")
+        ModelConfig.from_dict(self.model, kind=self.estimator)  # ValueError naming a bad key
+        _check_device(self.device)
+
+
+def _check_device(device) -> None:
+    """Raise ValueError for a device string torch does not know or that is not available here."""
+    try:
+        dev = torch.device(device)
+    except (RuntimeError, TypeError, ValueError):
+        raise ValueError(f"device must be 'cpu', 'cuda', 'cuda:N' or 'mps', got {device!r}") from None
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device {device!r}: CUDA is not available on this machine; use 'cpu'")
+    if dev.type == "cuda" and dev.index is not None and dev.index >= torch.cuda.device_count():
+        raise ValueError(f"device {device!r}: only {torch.cuda.device_count()} CUDA device(s) here")
+    if dev.type == "mps" and not torch.backends.mps.is_available():
+        raise ValueError(f"device {device!r}: MPS is not available on this machine; use 'cpu'")
+    if dev.type not in ("cpu", "cuda", "mps"):
+        raise ValueError(f"device must be 'cpu', 'cuda', 'cuda:N' or 'mps', got {device!r}")
 
 
 def split_games(paths: list[Path], val_fraction: float, seed: int) -> tuple[list[Path], list[Path]]:
@@ -158,22 +183,27 @@ def _forward(kind, model, xb):
 
 
 def train(cfg: TrainConfig, progress: bool = True) -> dict:
-    """Train; write the checkpoint, its config and a CSV log; return a summary."""
+    """Train; write the checkpoint, its config and a CSV log; return a summary.
+
+    The output files are checked writable before any training; a run whose loss becomes NaN
+    or inf raises ``ValueError`` ("training diverged ...") and writes nothing.
+    """
     torch.manual_seed(cfg.seed)
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     rng = np.random.default_rng(cfg.seed)
     paths = episode_paths(cfg.data)
+    out = Path(cfg.out)
+    for f in (*checkpoint_paths(out), out.with_suffix(".log.csv"), out.with_suffix(".train.json")):
+        check_output_file(f, inputs=paths)
     if cfg.max_games:
         paths = paths[: cfg.max_games]
     tr_paths, va_paths = split_games(paths, cfg.val_fraction, cfg.seed)
-    mcfg = ModelConfig(kind=cfg.estimator, **cfg.model)
+    mcfg = ModelConfig.from_dict(cfg.model, kind=cfg.estimator)
     device = torch.device(cfg.device)
     model = build_model(mcfg).to(device)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     games = _Games(tr_paths + va_paths, cfg.observers, cfg.cache_mb)
-    out = Path(cfg.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     log_rows = []
     best, best_state, bad_epochs = np.inf, None, 0
     t_start = time.perf_counter()
@@ -189,6 +219,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
             for xb, yb, mb in _batches(cfg.estimator, x, y, m, cfg, mcfg, rng):
                 xb, yb, mb = xb.to(device), yb.to(device), mb.to(device)
                 loss = _masked_loss(_forward(cfg.estimator, model, xb), yb, mb)
+                if not torch.isfinite(loss):
+                    raise ValueError(_diverged(epoch, loss.item()))
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
@@ -199,6 +231,8 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
         dt = time.perf_counter() - t0
         samples_total += samples
         val_loss, val_err = _validate(cfg, mcfg, model, games, va_paths)
+        if not (math.isfinite(val_loss) and math.isfinite(val_err)):
+            raise ValueError(_diverged(epoch, val_loss, "validation loss"))
         log_rows.append({"epoch": epoch, "train_loss": tr_loss / max(n_b, 1), "val_loss": val_loss,
                          "val_error_m": val_err, "samples_per_s": samples / dt, "seconds": dt})
         if progress:
@@ -224,8 +258,12 @@ def train(cfg: TrainConfig, progress: bool = True) -> dict:
     wr.writeheader()
     wr.writerows(log_rows)
     atomic_write_text(out.with_suffix(".log.csv"), buf.getvalue())
-    atomic_write_text(out.with_suffix(".train.json"), json.dumps(info, indent=1, default=str))
+    atomic_write_text(out.with_suffix(".train.json"), json.dumps(info, indent=1, default=str, allow_nan=False))
     return info
+
+
+def _diverged(epoch: int, value: float, what: str = "loss") -> str:
+    return f"training diverged at epoch {epoch} ({what} {'NaN' if math.isnan(value) else value}); try a lower --lr"
 
 
 @torch.no_grad()
@@ -245,4 +283,7 @@ def _validate(cfg, mcfg, model, games, va_paths) -> tuple[float, float]:
             e = torch.linalg.norm((pred - yb) * scale, dim=-1)
             err_sum += float((e * mb).sum())
             err_n += float(mb.sum())
-    return tot / max(n, 1.0), err_sum / max(err_n, 1.0)
+    if n == 0:
+        raise ValueError(f"the validation games {[p.name for p in va_paths]} hold no scored rows (no object "
+                         "seen by the observers); use more or longer games")
+    return tot / n, err_sum / err_n

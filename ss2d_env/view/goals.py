@@ -16,9 +16,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from estimators.base import make_estimator
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.envs.belief_team import BeliefPlay
 from ss2d_env.io.atomic import atomic_write, atomic_write_text
+from ss2d_env.io.paths import check_output_dir
+from ss2d_env.view.evaluate import check_count, check_names
 from ss2d_env.view.policies import look_commands, make_policy
 
 __all__ = ["play_game", "evaluate_goals", "TRUE_STATE"]
@@ -59,9 +62,17 @@ def _play(job):
 def evaluate_goals(conditions: list[str], *, games: int = 4, seed: int = 0, cycles: int = 6000,
                    style: str = "possession", estimator: str = "helios", workers: int = 1,
                    out: str | None = None, progress: bool = True) -> dict:
-    """Goals for/against of the left team per condition over ``games`` paired games."""
-    if games < 1 or cycles < 1 or workers < 1:
-        raise ValueError("games, cycles and workers must be >= 1")
+    """Goals for/against of the left team per condition over ``games`` paired games.
+
+    ``conditions``: ``true_state`` and/or view policy names or files, all checked before any game;
+    ``games``, ``cycles``, ``workers`` >= 1. Bad values raise a one-line ``ValueError``.
+    """
+    check_names(conditions, "conditions")
+    for arg, v in (("games", games), ("cycles", cycles), ("workers", workers)):
+        check_count(arg, v)
+    if out is not None:
+        check_output_dir(out)
+    make_estimator(estimator)
     for c in conditions:  # fail before any game is played
         if c != TRUE_STATE:
             make_policy(c)
