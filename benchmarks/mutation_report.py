@@ -6,9 +6,11 @@
 Each module runs in its own scratch copy ``out/mutation/<stage>/<module>/`` (the package, the tests
 and a pyproject whose ``[tool.mutmut]`` is the project's plus ``only_mutate`` = that module and the
 test subset of :data:`MODULES`), so the shared working tree is never touched and a module's run
-can be stopped (``--minutes``) without losing the others. ``before`` = the suite's own tests that
-exercise the module; ``after`` = those plus the known-answer / planted-bug files. mutmut runs under
-``nice -n 19`` with ``--workers`` (default 1) children: the machine is shared.
+can be stopped (``--minutes``) without losing the others. The copy is the committed tree
+(``git archive HEAD``): a shared working tree in mid-edit would fail the clean run.
+``before`` = the suite's own tests that exercise the module; ``after`` = those plus the
+known-answer / planted-bug files. mutmut runs under ``nice -n 19`` with ``--workers`` (default 1)
+children: the machine is shared.
 
 Score = killed / applicable, applicable = every mutant that was checked (killed, timeout,
 survived, no tests); mutants a stopped run never checked are counted apart ("unchecked").
@@ -76,8 +78,10 @@ def _scratch(stage: str, name: str) -> Path:
     work = OUT / stage / name
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
-    for folder in ("ss2d_env", "estimators", "tests"):
-        shutil.copytree(ROOT / folder, work / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    # the committed tree (HEAD), not the working tree: others edit files while a run goes on
+    tar = subprocess.run(["git", "archive", "HEAD", "ss2d_env", "estimators", "tests"], cwd=ROOT, check=True,
+                         capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(work)], input=tar, check=True)
     (work / "pyproject.toml").write_text(_pyproject(target, tests), encoding="utf-8")
     return work
 
