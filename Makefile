@@ -30,5 +30,11 @@ bench: install
 fidelity: install
 	$(BIN)/ss2d fidelity score ../shared/data/rcssserver/see_public.jsonl.gz
 
+# mutation score per module (slow, outside CI): one module at a time, niced, 1 worker, <= 10 min each
+.PHONY: mutation
+mutation: install
+	$(BIN)/pip install -q "mutmut>=3.3,<4"
+	$(BIN)/python benchmarks/mutation_report.py run --stage after --minutes 10 --workers 1
+
 clean:
 	rm -rf $(VENV) out .pytest_cache
