@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from _args import parse
+import tyro
 
+from estimators.base import learned_estimators, online_estimators
 from estimators.learned.models import PAPER_SIZES
 from estimators.learned.train import TrainConfig, train
+from ss2d_env.core.constants import player_index
 from ss2d_env.study.accuracy import format_summary, run_benchmark
 from ss2d_env.study.generate import generate
 
@@ -24,15 +26,24 @@ from ss2d_env.study.generate import generate
 class Args:
     """CYRUS benchmark on ss2d-vision."""
 
-    out: str = field(default="runs/cyrus", metadata={"help": "output folder"})
-    games: int = field(default=8, metadata={"help": "training games"})
-    test_games: int = field(default=2, metadata={"help": "held-out games (same styles) and unseen-style games"})
-    cycles: int = field(default=3000, metadata={"help": "cycles per game (6000 = a full game)"})
-    epochs: int = field(default=6, metadata={"help": "training epochs (early stopping may end sooner)"})
-    seed: int = field(default=0, metadata={"help": "seed of games, splits and weights"})
-    paper_size: bool = field(default=False, metadata={"help": "CYRUS layer sizes for dnn and lstm"})
-    device: str = field(default="cpu", metadata={"help": "torch device for training"})
-    observers: str = field(default="9", metadata={"help": "benchmark observers (the paper: 9)"})
+    out: str = "runs/cyrus"
+    """output folder"""
+    games: int = 8
+    """training games"""
+    test_games: int = 2
+    """held-out games (same styles) and unseen-style games (each)"""
+    cycles: int = 3000
+    """cycles per game (6000 = a full game)"""
+    epochs: int = 6
+    """training epochs (early stopping may end sooner)"""
+    seed: int = 0
+    """seed of games, splits and weights"""
+    paper_size: bool = False
+    """CYRUS layer sizes for dnn and lstm"""
+    device: str = "cpu"
+    """torch device for training"""
+    observers: tuple[str, ...] = ("l_9",)
+    """benchmark observers: l_9, r_5 or indices 1..22 (the paper: l_9)"""
 
 
 def main(args: Args) -> None:
@@ -45,18 +56,19 @@ def main(args: Args) -> None:
     generate(args.test_games, test_dir, cycles=args.cycles, seed=args.seed + 1000)
     generate(args.test_games, unseen_dir, teams=("possession", "counter"), cycles=args.cycles, seed=args.seed + 2000)
     # 2. train the learned estimators
-    for kind in ("dnn", "lstm", "joint"):
+    learned = learned_estimators()  # dnn, lstm, joint (+ any registered through entry points)
+    for kind in learned:
         model = dict(PAPER_SIZES.get(kind, {})) if args.paper_size else {}
         train(TrainConfig(estimator=kind, data=str(train_dir), out=str(run / "ckpt" / kind), epochs=args.epochs,
                           seed=args.seed, model=model, device=args.device, sample_every=4 if kind == "joint" else 1))
     # 3. benchmark all estimators on both test sets
-    observers = [int(o) for o in args.observers.split(",")]
+    observers = [player_index(o) for o in args.observers]
     for name, folder in (("held_out", test_dir), ("unseen_style", unseen_dir)):
-        summary = run_benchmark(folder, ["last_seen", "helios", "kalman", "dnn", "lstm", "joint"], run / name,
+        summary = run_benchmark(folder, [*online_estimators(), *learned], run / name,
                                 checkpoint_dir=str(run / "ckpt"), observers=observers, min_n=20)
         print(f"\n## {name}\n" + format_summary(summary))
     print(f"results in {run}")
 
 
 if __name__ == "__main__":
-    main(parse(Args))
+    main(tyro.cli(Args))
