@@ -9,7 +9,7 @@ import pytest
 
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.io import episodes as episodes_mod
-from ss2d_env.io.episodes import Episode, read_episode, record_game, replay_observations, write_episode
+from ss2d_env.io.episodes import Episode, check_episode, read_episode, record_game, replay_observations, write_episode
 
 CFG = MatchConfig(max_cycles=150)
 
@@ -72,9 +72,9 @@ def _edit_sidecar(path, change):
     side.write_text(json.dumps(meta))
 
 
-def _refused(path, *problem):
+def _refused(path, *problem, reader=read_episode):
     with pytest.raises(ValueError) as info:
-        read_episode(path)
+        reader(path)
     msg = str(info.value)
     assert path.stem in msg and "\n" not in msg, msg  # names the file, on one line
     for p in problem:
@@ -106,34 +106,52 @@ def test_non_finite_states_are_refused(tmp_path, episode, name, where):
     (lambda m: m["params"].update(no_such_param=1), "bad params"),
     (lambda m: m.update(format="other"), "not an ss2d-vision episode sidecar"),
 ])
-def test_bad_sidecars_are_refused(tmp_path, episode, change, problem):
+@pytest.mark.parametrize("reader", [read_episode, check_episode])
+def test_bad_sidecars_are_refused(tmp_path, episode, change, problem, reader):
     path = tmp_path / "game_00000.npz"
     write_episode(path, episode)
     _edit_sidecar(path, change)
-    _refused(path, problem)
+    _refused(path, problem, reader=reader)
 
 
 @pytest.mark.parametrize("text, problem", [("null", "a JSON object expected, got NoneType"),
                                            ("[1, 2]", "a JSON object expected, got list"),
                                            ("{not json", "corrupt sidecar"), ("\udcff", "corrupt sidecar")])
-def test_sidecars_that_are_not_objects(tmp_path, episode, text, problem):
+@pytest.mark.parametrize("reader", [read_episode, check_episode])
+def test_sidecars_that_are_not_objects(tmp_path, episode, text, problem, reader):
     path = tmp_path / "game_00000.npz"
     write_episode(path, episode)
     path.with_suffix(".json").write_bytes(text.encode("utf-8", "surrogateescape"))
-    _refused(path, problem)
+    _refused(path, problem, reader=reader)
 
 
-def test_npz_not_matching_its_sidecar(tmp_path, episode):
+@pytest.mark.parametrize("reader", [read_episode, check_episode])
+def test_npz_not_matching_its_sidecar(tmp_path, episode, reader):
     path = tmp_path / "game_00000.npz"
     arrays = {k: v for k, v in episode.arrays.items() if k != "saw"}
     write_episode(path, Episode(arrays, episode.meta))
-    _refused(path, "lacks the array 'saw'")
+    _refused(path, "lacks the array 'saw'", reader=reader)
     short = {k: v[:-1] for k, v in episode.arrays.items()}
     write_episode(path, Episode(short, episode.meta))
-    _refused(path, "'pos' has shape (150, 23, 2), expected (151, 23, 2)", "150 cycles")
+    _refused(path, "'pos' has shape (150, 23, 2), expected (151, 23, 2)", "150 cycles", reader=reader)
+    wide = {**episode.arrays, "pos": np.zeros((151, 22, 2))}
+    write_episode(path, Episode(wide, episode.meta))
+    _refused(path, "'pos' has shape (151, 22, 2)", reader=reader)
     write_episode(path, episode)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    _refused(path, "corrupt or truncated", reader=reader)
     path.write_bytes(b"PK\x03\x04" + bytes(range(256)) * 4)
-    _refused(path, "corrupt or truncated")
+    _refused(path, "corrupt or truncated", reader=reader)
+
+
+def test_check_episode_returns_the_sidecar_without_the_hash(tmp_path, episode):
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, episode)
+    assert check_episode(path) == episode.meta == read_episode(path).meta
+    assert "npz_sha256" in json.loads(path.with_suffix(".json").read_text())
+    _edit_sidecar(path, lambda m: m.pop("npz_sha256"))  # an older writer: read in full
+    assert check_episode(path) == episode.meta
 
 
 def test_a_torn_pair_is_refused(tmp_path, episode, monkeypatch):
@@ -150,6 +168,7 @@ def test_a_torn_pair_is_refused(tmp_path, episode, monkeypatch):
         write_episode(path, other)
     monkeypatch.undo()
     _refused(path, "torn pair")
+    _refused(path, "torn pair", reader=check_episode)
     assert not list(tmp_path.glob(".tmp-*"))
     write_episode(path, other)
     np.testing.assert_array_equal(read_episode(path).arrays["pos"], other.arrays["pos"])

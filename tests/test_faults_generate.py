@@ -115,7 +115,7 @@ def test_sigint_with_two_workers_stops_promptly(tmp_path):
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if "ss2d generate: interrupted" in ln]
-    assert len(lines) == 1 and "run the same command again" in lines[0]
+    assert len(lines) == 1 and "of 40 games complete" in lines[0] and "run the same command again" in lines[0]
     _wait(lambda: not any(_alive(w) for w in workers), timeout=3.0)
     kept = sorted(out.glob("game_*.json"))
     assert 1 <= len(kept) < 40

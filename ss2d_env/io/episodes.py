@@ -38,8 +38,8 @@ from ..core.referee import PLAY_MODES
 from ..core.tracker import Tracker
 from .atomic import atomic_write_bytes, atomic_write_text
 
-__all__ = ["Episode", "record_game", "write_episode", "read_episode", "replay_observations", "episode_paths",
-           "EPISODE_VERSION"]
+__all__ = ["Episode", "record_game", "write_episode", "read_episode", "check_episode", "replay_observations",
+           "episode_paths", "EPISODE_VERSION"]
 
 EPISODE_VERSION = 1
 # array name -> shape after the leading cycle axis (T+1)
@@ -159,6 +159,34 @@ def _read_sidecar(side: Path) -> dict:
     return meta
 
 
+def _open_pair(path: Path) -> tuple[dict, bytes]:
+    """The checked sidecar and the npz bytes of the episode ``path``."""
+    side = path.with_suffix(".json")
+    if not path.exists():
+        raise FileNotFoundError(f"episode not found: {path}")
+    if not side.exists():
+        raise ValueError(f"{path}: no sidecar {side.name} (an unfinished or foreign file)")
+    return _read_sidecar(side), path.read_bytes()
+
+
+def _check_hash(path: Path, meta: dict, data: bytes) -> None:
+    """Drop the sidecar's npz hash from ``meta``; raise if ``data`` is not that npz (a torn pair)."""
+    digest = meta.pop(_HASH_KEY, None)
+    if digest is not None and hashlib.sha256(data).hexdigest() != digest:
+        raise ValueError(f"{path}: the npz is not the one its sidecar {path.with_suffix('.json').name} was "
+                         "written with (a torn pair or a modified file)")
+
+
+def _check_shapes(path: Path, meta: dict, shapes: dict) -> None:
+    n = meta["cycles"] + 1
+    for name, tail in _ARRAYS.items():
+        if name not in shapes:
+            raise ValueError(f"{path}: episode lacks the array {name!r}")
+        if tuple(shapes[name]) != (n, *tail):
+            raise ValueError(f"{path}: array {name!r} has shape {tuple(shapes[name])}, expected {(n, *tail)} "
+                             f"(the sidecar says {meta['cycles']} cycles)")
+
+
 def read_episode(path: str | os.PathLike[str]) -> Episode:
     """Read and check an episode; any problem raises ``ValueError`` naming the file and the problem.
 
@@ -171,35 +199,56 @@ def read_episode(path: str | os.PathLike[str]) -> Episode:
         ValueError: any of the problems above.
     """
     path = Path(path)
-    side = path.with_suffix(".json")
-    if not path.exists():
-        raise FileNotFoundError(f"episode not found: {path}")
-    if not side.exists():
-        raise ValueError(f"{path}: no sidecar {side.name} (an unfinished or foreign file)")
-    meta = _read_sidecar(side)
-    data = path.read_bytes()
+    meta, data = _open_pair(path)
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
         raise ValueError(f"{path}: corrupt or truncated episode ({exc})") from None
-    digest = meta.pop(_HASH_KEY, None)
-    if digest is not None and hashlib.sha256(data).hexdigest() != digest:
-        raise ValueError(f"{path}: the npz is not the one its sidecar {side.name} was written with "
-                         "(a torn pair or a modified file)")
-    n = meta["cycles"] + 1
-    for name, tail in _ARRAYS.items():
-        if name not in arrays:
-            raise ValueError(f"{path}: episode lacks the array {name!r}")
-        if arrays[name].shape != (n, *tail):
-            raise ValueError(f"{path}: array {name!r} has shape {arrays[name].shape}, expected {(n, *tail)} "
-                             f"(the sidecar says {meta['cycles']} cycles)")
+    _check_hash(path, meta, data)
+    _check_shapes(path, meta, {k: v.shape for k, v in arrays.items()})
     for name in _FINITE:
         bad = ~np.isfinite(arrays[name])
         if bad.any():
             t = int(np.argwhere(bad)[0][0])
             raise ValueError(f"{path}: array {name!r} holds NaN or inf (first at cycle {t})")
     return Episode(arrays, meta)
+
+
+def check_episode(path: str | os.PathLike[str]) -> dict:
+    """Check an episode without decompressing its arrays and return its sidecar (``ss2d generate``'s resume).
+
+    The checks of :func:`read_episode` except the NaN/inf scan: the sidecar, the npz opens, it is
+    the one the sidecar was written with (SHA-256: the bytes are exactly those written), and its
+    arrays have the expected names and shapes (read from the ``.npy`` headers). A sidecar without
+    a hash (an older writer) makes it read the file in full. ~10 ms for a 4 MB full game.
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist.
+        ValueError: as :func:`read_episode`.
+    """
+    path = Path(path)
+    meta, data = _open_pair(path)
+    if _HASH_KEY not in meta:
+        return read_episode(path).meta
+    shapes = {}
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            members = set(zf.namelist())
+            for name in _ARRAYS:
+                if f"{name}.npy" in members:
+                    with zf.open(f"{name}.npy") as fh:
+                        version = np.lib.format.read_magic(fh)
+                        if version not in ((1, 0), (2, 0)):
+                            raise ValueError(f"npy format version {version} in {name}.npy")
+                        read = np.lib.format.read_array_header_1_0 if version == (1, 0) else \
+                            np.lib.format.read_array_header_2_0
+                        shapes[name] = read(fh)[0]
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        raise ValueError(f"{path}: corrupt or truncated episode ({exc})") from None
+    _check_hash(path, meta, data)
+    _check_shapes(path, meta, shapes)
+    return meta
 
 
 def episode_paths(folder: str | os.PathLike[str]) -> list[Path]:

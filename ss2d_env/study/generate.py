@@ -12,7 +12,7 @@ A run into ``OUT``:
 3. checks the run's identity against ``OUT/dataset.json`` (kind, episode and package version,
    seed, cycles, teams, params): a different one is refused naming the differing field, so two
    data sets never mix; then writes it with ``status: incomplete``;
-4. verifies every existing game: it counts only if :func:`~ss2d_env.io.episodes.read_episode`
+4. verifies every existing game: it counts only if :func:`~ss2d_env.io.episodes.check_episode`
    accepts it (npz opens, arrays of the expected shapes, sidecar matching its npz) and its
    sidecar is this run's game (seed, index, cycles, teams, params, version); otherwise it is
    regenerated, and the summary (and stderr, with ``progress``) says why;
@@ -43,7 +43,7 @@ from tqdm import tqdm
 from ss2d_env.core.match import MatchConfig
 from ss2d_env.core.teams.scripted import STYLES
 from ss2d_env.io.atomic import atomic_write_text, clean_temp_files
-from ss2d_env.io.episodes import EPISODE_VERSION, read_episode, record_game, write_episode
+from ss2d_env.io.episodes import EPISODE_VERSION, check_episode, record_game, write_episode
 from ss2d_env.io.lock import folder_lock
 from ss2d_env.io.paths import check_output_dir
 
@@ -179,7 +179,7 @@ def _check_game(out: Path, index: int, ident: dict) -> str | None:
     if not path.exists() and not path.with_suffix(".json").exists():
         return "missing"
     try:
-        meta = read_episode(path).meta
+        meta = check_episode(path)
     except (ValueError, FileNotFoundError) as exc:
         return str(exc)
     expected = {"game_index": index, "seed": game_seed(ident["seed"], index), "run_seed": ident["seed"],
@@ -295,18 +295,23 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
         tasks = [(i, seed, cfg_dict, str(out)) for i in todo]
         t0 = time.perf_counter()
         bar = tqdm(total=len(todo), desc="games", unit="game", disable=not progress)
+        finished = []
+
+        def tick(index: int) -> None:
+            finished.append(index)
+            bar.update(1)
+
         try:
             if backend == "ray":
-                _run_ray(tasks, bar, ray_address)
+                _run_ray(tasks, tick, ray_address)
             elif workers == 1:
                 for task in tasks:
-                    _play_one(task)
-                    bar.update(1)
+                    tick(_play_one(task)[0])
             else:
-                _run_pool(tasks, bar, workers)
+                _run_pool(tasks, tick, workers)
         except KeyboardInterrupt:
             bar.close()
-            kept = sum(_check_game(out, i, ident) is None for i in range(games))
+            kept = games - len(todo) + len(finished)
             print(f"ss2d generate: interrupted; {kept} of {games} games complete in {out} "
                   "(run the same command again to resume)", file=sys.stderr)
             raise
@@ -320,19 +325,18 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
     return summary
 
 
-def _run_pool(tasks, bar, workers: int) -> None:
+def _run_pool(tasks, tick, workers: int) -> None:
     pool = ProcessPoolExecutor(max_workers=workers, initializer=_worker_init)
     try:
         for fut in as_completed([pool.submit(_play_one, t) for t in tasks]):
-            fut.result()
-            bar.update(1)
+            tick(fut.result()[0])
     except BaseException:
         _stop_pool(pool)
         raise
     pool.shutdown()
 
 
-def _run_ray(tasks, bar, address) -> None:  # pragma: no cover - needs a Ray installation
+def _run_ray(tasks, tick, address) -> None:  # pragma: no cover - needs a Ray installation
     try:
         import ray
     except ImportError:
@@ -343,8 +347,8 @@ def _run_ray(tasks, bar, address) -> None:  # pragma: no cover - needs a Ray ins
     try:
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            ray.get(done)
-            bar.update(len(done))
+            for index, _ in ray.get(done):
+                tick(index)
     except BaseException:
         for ref in pending:
             ray.cancel(ref, force=True)
