@@ -102,8 +102,7 @@ def _heatmaps(a: dict, sel: np.ndarray, title: str, path: Path, min_n: int) -> d
     # one 4-column x 8-row panel per estimator, shared y labels, the colorbar right beside them
     fig, axes = plt.subplots(1, len(names), figsize=(0.6 + 2.1 * len(names) + 0.8, 4.0), squeeze=False,
                              sharey=True, layout="constrained")
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("black")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="black")
     for ax, n in zip(axes[0], names):
         im = ax.imshow(np.ma.masked_invalid(grids[n]), cmap=cmap, vmin=0, vmax=vmax, aspect="auto", origin="lower")
         ax.set_title(n, fontsize=9)
@@ -138,8 +137,7 @@ def _pairwise(a: dict, sel: np.ndarray, title: str, path: Path, min_n: int) -> N
     cols = min(4, len(pairs))
     rows = int(np.ceil(len(pairs) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 3.0 * rows), squeeze=False)
-    cmap = ListedColormap(["#d95f02", "#bbbbbb", "#1b9e77"])
-    cmap.set_bad("black")
+    cmap = ListedColormap(["#d95f02", "#bbbbbb", "#1b9e77"]).with_extremes(bad="black")
     for ax, (x, y) in zip(axes.flat, pairs):
         gx, gy = _grid(a, sel, a["errors"][x], min_n), _grid(a, sel, a["errors"][y], min_n)
         better = np.where(gx < gy * 0.97, 1.0, np.where(gy < gx * 0.97, -1.0, 0.0))
