@@ -266,3 +266,20 @@ def test_bad_from_rcg_values_name_the_argument(tmp_path, kwargs, name):
 def test_bad_workers_through_the_cli(tmp_path):
     res = _run(tmp_path, "--games", "1", "--cycles", "20", "--workers", "0")
     assert res.returncode == 2 and "workers" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_from_rcg_refuses_a_folder_of_simulated_games_and_is_locked(tmp_path):
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "g.rcg.gz").write_bytes((ROOT / "tests" / "data" / "game1_first200.rcg.gz").read_bytes())
+    generate(1, tmp_path / "sim", cycles=20, workers=1, progress=False)
+    before = _files(tmp_path / "sim")
+    with pytest.raises(ValueError, match="simulated games"):
+        generate_from_rcg(logs, tmp_path / "sim")
+    assert _files(tmp_path / "sim") == before
+    with folder_lock(tmp_path / "real"), pytest.raises(FolderLockedError, match="in use by another run"):
+        generate_from_rcg(logs, tmp_path / "real")
+    res = generate_from_rcg(logs, tmp_path / "real", parts=2)
+    assert res["episodes"] == 2 and json.loads((tmp_path / "real" / "dataset.json").read_text())["parts"] == 2
+    with pytest.raises(ValueError, match="kind 'ss2d generate --from-rcg'"):  # and the other way round
+        generate(1, tmp_path / "real", cycles=20, workers=1, progress=False)
