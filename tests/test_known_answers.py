@@ -313,3 +313,16 @@ def test_kickable_edge_and_turn_neck_to():
     edge = 0.3 + 0.085 + 0.7
     assert kickable(P, np.array([edge - 1e-9, edge + 1e-9])).tolist() == [True, False]
     assert turn_neck_to(30.0, np.deg2rad(-60.0)) == pytest.approx(90.0)
+
+
+def test_kick_power_for_inverts_the_effective_power():
+    from ss2d_env.core.commands import kick_power_for
+
+    # ball 0.35 m beyond the edge straight ahead: rate = 0.027 * (1 - 0.25 * 0.35 / 0.7) = 0.023625
+    power, direction = kick_power_for(P, (0.0, 0.0), 0.0, (0.735, 0.0), (0.0, 0.0), (1.0, 0.0))
+    assert power == pytest.approx(1.0 / 0.023625) and direction == pytest.approx(0.0)
+    # body 90 deg, ball moving (0, 0.5) -> wanted (0.5, 0.5): need (0.5, 0), i.e. -90 deg from the body
+    power, direction = kick_power_for(P, (0.0, 0.0), np.pi / 2, (0.0, 0.385), (0.0, 0.5), (0.5, 0.5))
+    assert power == pytest.approx(0.5 / 0.027) and direction == pytest.approx(-90.0)
+    power, _ = kick_power_for(P, (0.0, 0.0), 0.0, (0.385, 0.0), (0.0, 0.0), (10.0, 0.0))
+    assert power == 100.0  # capped at maxpower
