@@ -326,3 +326,9 @@ def test_kick_power_for_inverts_the_effective_power():
     assert power == pytest.approx(0.5 / 0.027) and direction == pytest.approx(-90.0)
     power, _ = kick_power_for(P, (0.0, 0.0), 0.0, (0.385, 0.0), (0.0, 0.0), (10.0, 0.0))
     assert power == 100.0  # capped at maxpower
+
+
+def test_kick_off_the_origin_with_a_turned_body_and_small_power():
+    # player at (10, 5) facing +y, ball 0.735 m ahead of it: gap 0.35, dir_diff 0; power 0.5 (not clipped up)
+    acc = kick_accel(P, (10.0, 5.0), np.pi / 2, (10.0, 5.735), (0.0, 0.0), 0.5, 0.0, _FixedRng(0.0))
+    np.testing.assert_allclose(acc, (0.0, 0.5 * 0.027 * 0.875), atol=1e-12)
