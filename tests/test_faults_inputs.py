@@ -549,3 +549,14 @@ def test_benchmark_refuses_data_folder_as_output(data, tmp_path):
     with pytest.raises(ValueError, match="min_n must be >= 1"):
         run_benchmark(data, [CYCLE], tmp_path / "o", min_n=0, progress=False)
     assert not (tmp_path / "o").exists()
+
+
+def test_files_of_another_game_are_refused(game, tmp_path):
+    short = gzip.open(DATA / "game1_first200.rcg.gz", "rt").read().splitlines(keepends=True)
+    k = [i for i, ln in enumerate(short) if ln.startswith("(show ")][150]  # keep 150 of the 200 frames
+    _gz(game / "raw" / "game.rcg.gz", "".join(short[:k]))
+    with pytest.raises(ValueError, match=r"see_l_9\.csv\.gz: rows up to frame 199, but the game log .* has 150 frames"):
+        check_sensor(game)
+    with pytest.raises(ValueError, match=r"see_l_9\.csv\.gz: rows up to frame 199, .* 150 frames"):
+        compare_beliefs(game, ["l_9"], [], tmp_path / "out", progress=False)
+    assert check_sensor(game, max_frames=100)["messages"] > 0  # a prefix on purpose is fine

@@ -21,7 +21,7 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.core.see_message import message_objects, see_full
 from ss2d_env.core.sensor import VIEW_CONE_DEG, deg2rad
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
-from ss2d_env.realgames.game_dir import load_see_csv, observer_files, parse_observer, rcg_path
+from ss2d_env.realgames.game_dir import check_frames, load_see_csv, observer_files, parse_observer, rcg_path
 
 __all__ = ["check_sensor", "load_see_csv"]
 
@@ -37,7 +37,8 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
     """
     game_dir = Path(game_dir)
     files = observer_files(game_dir, observers, ("see",))
-    header, frames = read_rcg(rcg_path(game_dir))
+    log = rcg_path(game_dir)
+    header, frames = read_rcg(log)
     teams = header.teams
     frame_list = []
     for fr in frames:
@@ -51,6 +52,8 @@ def check_sensor(game_dir, observers: list[str] | None = None, *, seed: int = 0,
     for name, paths in files.items():
         obs_index = parse_observer(name)
         rows_by_frame = load_see_csv(paths["see"])
+        if not max_frames:
+            check_frames(paths["see"], rows_by_frame, len(frame_list), log)
         sel = [f for f in sorted(rows_by_frame) if f < len(frame_list)]
         for f in sel:
             fr = frame_list[f]

@@ -28,7 +28,14 @@ from ss2d_env.core.tracker import Tracker
 from ss2d_env.io.atomic import atomic_write_text
 from ss2d_env.io.paths import check_output_dir
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
-from ss2d_env.realgames.game_dir import load_belief_csv, load_see_csv, observer_files, parse_observer, rcg_path
+from ss2d_env.realgames.game_dir import (
+    check_frames,
+    load_belief_csv,
+    load_see_csv,
+    observer_files,
+    parse_observer,
+    rcg_path,
+)
 from ss2d_env.study.accuracy import DIST_BUCKETS, POS_BUCKETS, bucket_table, format_summary, nonfinite_counts
 from ss2d_env.study.evaluate import missing_rows, position_errors
 
@@ -104,10 +111,14 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
         raise ValueError(f"score_frames must be (first, stop) with 0 <= first < stop, got {score_frames!r}")
     files = observer_files(game_dir, observers, ("see", "belief"))
     t0 = time.perf_counter()
-    _, frames = read_rcg(rcg_path(game_dir))
+    log = rcg_path(game_dir)
+    _, frames = read_rcg(log)
     frames = list(frames)
     sees = {n: load_see_csv(f["see"]) for n, f in files.items()}  # every file checked before the long run
     beliefs = {n: load_belief_csv(f["belief"]) for n, f in files.items()}
+    for n, f in files.items():
+        check_frames(f["see"], sees[n], len(frames), log)
+        check_frames(f["belief"], beliefs[n], len(frames), log)
     ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
     params = ServerParams()
     cols = {n: [] for n in ("target", "pos_count", "distance")}

@@ -24,7 +24,7 @@ from pathlib import Path
 from ss2d_env.core.constants import object_index
 
 __all__ = ["rcg_path", "see_paths", "observer_files", "parse_observer", "load_see_csv", "load_belief_csv",
-           "SEE_COLUMNS", "BELIEF_COLUMNS"]
+           "check_frames", "SEE_COLUMNS", "BELIEF_COLUMNS"]
 
 SEE_COLUMNS = ("frame", "obj", "team", "target_side", "target_unum", "dist", "dir", "dist_chg", "dir_chg",
                "body_dir", "head_dir")
@@ -209,3 +209,14 @@ def load_belief_csv(path: str | Path) -> dict[int, list[tuple[int, float, float,
         if f >= 0:
             out[f].append((j, x, y, pc))
     return out
+
+
+def check_frames(path: str | Path, rows_by_frame: dict, n_frames: int, log: str | Path) -> None:
+    """Raise ``ValueError`` if ``path``'s rows name a frame beyond the ``n_frames`` of game log ``log``.
+
+    A see or belief file of another game would otherwise be scored silently against this one.
+    """
+    last = max(rows_by_frame, default=-1)
+    if last >= n_frames:
+        raise ValueError(f"{path}: rows up to frame {last}, but the game log {log} has {n_frames} frames "
+                         "(a file of another game?)")
