@@ -10,33 +10,50 @@ Tiny: ``python experiments/train_view_dqn.py --total-timesteps 512 --episode-cyc
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from _args import parse
+import tyro
 
 
 @dataclass
 class Args:
     """DQN on SS2DVision-v0."""
 
-    out: str = field(default="runs/view_dqn", metadata={"help": "output folder"})
-    seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
-    total_timesteps: int = field(default=500_000, metadata={"help": "environment steps (cycles)"})
-    n_envs: int = field(default=1, metadata={"help": "parallel environments (SubprocVecEnv when > 1)"})
-    episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
-    neck_bins: int = field(default=3, metadata={"help": "N neck angles in [-90, 90] (actions: 3 N)"})
-    estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
-    gamma: float = field(default=0.95, metadata={"help": "discount"})
-    learning_rate: float = field(default=5e-4, metadata={"help": "Adam step size"})
-    buffer_size: int = field(default=100_000, metadata={"help": "replay buffer (transitions)"})
-    learning_starts: int = field(default=5_000, metadata={"help": "random steps before learning"})
-    exploration_fraction: float = field(default=0.2, metadata={"help": "share of training with decaying epsilon"})
-    target_update_interval: int = field(default=2_000, metadata={"help": "steps between target-net copies"})
-    eval_freq: int = field(default=25_000, metadata={"help": "evaluate every N steps"})
-    eval_episodes: int = field(default=2, metadata={"help": "held-out episodes per evaluation"})
-    progress: bool = field(default=True, metadata={"help": "progress bar"})
-    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
+    out: str = "runs/view_dqn"
+    """output folder"""
+    seed: int = 0
+    """training seed (evaluation uses seed + 10000)"""
+    total_timesteps: int = 500_000
+    """environment steps (cycles)"""
+    n_envs: int = 1
+    """parallel environments (SubprocVecEnv when > 1)"""
+    episode_cycles: int = 1000
+    """cycles per episode"""
+    neck_bins: int = 3
+    """N neck angles in [-90, 90] (actions: 3 N)"""
+    estimator: str = "helios"
+    """whose error the reward measures"""
+    gamma: float = 0.95
+    """discount"""
+    learning_rate: float = 5e-4
+    """Adam step size"""
+    buffer_size: int = 100_000
+    """replay buffer (transitions)"""
+    learning_starts: int = 5_000
+    """random steps before learning"""
+    exploration_fraction: float = 0.2
+    """share of training with decaying epsilon"""
+    target_update_interval: int = 2_000
+    """steps between target-net copies"""
+    eval_freq: int = 25_000
+    """evaluate every N steps"""
+    eval_episodes: int = 2
+    """held-out episodes per evaluation"""
+    progress: bool = True
+    """progress bar"""
+    torch_threads: int = 1
+    """torch CPU threads (1 is fastest for these small MLPs)"""
 
 
 def main(args: Args) -> Path:
@@ -72,4 +89,4 @@ def main(args: Args) -> Path:
 
 
 if __name__ == "__main__":
-    main(parse(Args))
+    main(tyro.cli(Args))

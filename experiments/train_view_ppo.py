@@ -13,42 +13,68 @@ Evaluate: ``ss2d view evaluate --policy RUN/best_model.zip,helios,wide`` (docs/v
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from _args import parse
+import tyro
 
 
 @dataclass
 class Args:
     """PPO on SS2DVision-v0."""
 
-    out: str = field(default="runs/view_ppo", metadata={"help": "output folder"})
-    seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
-    total_timesteps: int = field(default=500_000, metadata={"help": "environment steps (cycles)"})
-    n_envs: int = field(default=1, metadata={"help": "parallel environments (SubprocVecEnv when > 1)"})
-    episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
-    neck_bins: int = field(default=3, metadata={"help": "0: width only; N: also one of N neck angles in [-90, 90]"})
-    estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
-    ball_weight: float = field(default=2.0, metadata={"help": "reward weight of the ball"})
-    near_ball_sigma: float = field(default=20.0, metadata={"help": "[m] player weight exp(-d_ball^2/(2 s^2))"})
-    n_steps: int = field(default=512, metadata={"help": "PPO rollout length per env"})
-    batch_size: int = field(default=256, metadata={"help": "PPO minibatch"})
-    gamma: float = field(default=0.95, metadata={"help": "discount (a look pays off over ~20 cycles)"})
-    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
-    ent_coef: float = field(default=0.01, metadata={"help": "entropy bonus"})
-    learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
-    clip_range: float = field(default=0.2, metadata={"help": "PPO clip range"})
-    n_epochs: int = field(default=10, metadata={"help": "PPO epochs per rollout"})
-    eval_freq: int = field(default=25_000, metadata={"help": "evaluate every N steps (all envs together)"})
-    eval_episodes: int = field(default=2, metadata={"help": "held-out episodes per evaluation"})
-    imitate: str = field(default="", metadata={"help": "pretrain by imitating a baseline policy (e.g. wide_scan)"})
-    imitate_cycles: int = field(default=20_000, metadata={"help": "teacher cycles for the imitation"})
-    imitate_epochs: int = field(default=5, metadata={"help": "imitation epochs"})
-    imitate_rounds: int = field(default=3, metadata={"help": "DAgger rounds (1: plain behaviour cloning)"})
-    critic_warmup: int = field(default=50_000, metadata={"help": "after imitation: steps with the actor frozen"})
-    progress: bool = field(default=True, metadata={"help": "progress bar"})
-    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
+    out: str = "runs/view_ppo"
+    """output folder"""
+    seed: int = 0
+    """training seed (evaluation uses seed + 10000)"""
+    total_timesteps: int = 500_000
+    """environment steps (cycles)"""
+    n_envs: int = 1
+    """parallel environments (SubprocVecEnv when > 1)"""
+    episode_cycles: int = 1000
+    """cycles per episode"""
+    neck_bins: int = 3
+    """0: width only; N: also one of N neck angles in [-90, 90]"""
+    estimator: str = "helios"
+    """whose error the reward measures"""
+    ball_weight: float = 2.0
+    """reward weight of the ball"""
+    near_ball_sigma: float = 20.0
+    """[m] player weight exp(-d_ball^2/(2 s^2))"""
+    n_steps: int = 512
+    """PPO rollout length per env"""
+    batch_size: int = 256
+    """PPO minibatch"""
+    gamma: float = 0.95
+    """discount (a look pays off over ~20 cycles)"""
+    gae_lambda: float = 0.9
+    """GAE lambda"""
+    ent_coef: float = 0.01
+    """entropy bonus"""
+    learning_rate: float = 3e-4
+    """Adam step size"""
+    clip_range: float = 0.2
+    """PPO clip range"""
+    n_epochs: int = 10
+    """PPO epochs per rollout"""
+    eval_freq: int = 25_000
+    """evaluate every N steps (all envs together)"""
+    eval_episodes: int = 2
+    """held-out episodes per evaluation"""
+    imitate: str = ""
+    """pretrain by imitating a baseline policy (e.g. wide_scan)"""
+    imitate_cycles: int = 20_000
+    """teacher cycles for the imitation"""
+    imitate_epochs: int = 5
+    """imitation epochs"""
+    imitate_rounds: int = 3
+    """DAgger rounds (1: plain behaviour cloning)"""
+    critic_warmup: int = 50_000
+    """after imitation: steps with the actor frozen"""
+    progress: bool = True
+    """progress bar"""
+    torch_threads: int = 1
+    """torch CPU threads (1 is fastest for these small MLPs)"""
 
 
 def main(args: Args) -> Path:
@@ -88,4 +114,4 @@ def main(args: Args) -> Path:
 
 
 if __name__ == "__main__":
-    main(parse(Args))
+    main(tyro.cli(Args))

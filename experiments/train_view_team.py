@@ -13,34 +13,52 @@ Tiny: ``python experiments/train_view_team.py --total-timesteps 1100 --episode-c
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-from _args import parse
+import tyro
 
 
 @dataclass
 class Args:
     """Shared-policy PPO for one team on the PettingZoo env."""
 
-    out: str = field(default="runs/view_team", metadata={"help": "output folder"})
-    seed: int = field(default=0, metadata={"help": "training seed (evaluation uses seed + 10000)"})
-    total_timesteps: int = field(default=1_000_000, metadata={"help": "player steps (11 per cycle)"})
-    team: str = field(default="left", metadata={"help": "left or right"})
-    episode_cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
-    neck_bins: int = field(default=3, metadata={"help": "N neck angles in [-90, 90]"})
-    estimator: str = field(default="helios", metadata={"help": "whose error the reward measures"})
-    ball_weight: float = field(default=2.0, metadata={"help": "reward weight of the ball"})
-    belief: bool = field(default=False, metadata={"help": "the team plays on its beliefs while it learns to look"})
-    n_steps: int = field(default=128, metadata={"help": "PPO rollout length per player"})
-    batch_size: int = field(default=352, metadata={"help": "PPO minibatch"})
-    gamma: float = field(default=0.95, metadata={"help": "discount"})
-    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
-    ent_coef: float = field(default=0.01, metadata={"help": "entropy bonus"})
-    learning_rate: float = field(default=3e-4, metadata={"help": "Adam step size"})
-    eval_freq: int = field(default=110_000, metadata={"help": "evaluate every N player steps"})
-    progress: bool = field(default=True, metadata={"help": "progress bar"})
-    torch_threads: int = field(default=1, metadata={"help": "torch CPU threads (1 is fastest for these small MLPs)"})
+    out: str = "runs/view_team"
+    """output folder"""
+    seed: int = 0
+    """training seed (evaluation uses seed + 10000)"""
+    total_timesteps: int = 1_000_000
+    """player steps (11 per cycle)"""
+    team: str = "left"
+    """left or right"""
+    episode_cycles: int = 1000
+    """cycles per episode"""
+    neck_bins: int = 3
+    """N neck angles in [-90, 90]"""
+    estimator: str = "helios"
+    """whose error the reward measures"""
+    ball_weight: float = 2.0
+    """reward weight of the ball"""
+    belief: bool = False
+    """the team plays on its beliefs while it learns to look"""
+    n_steps: int = 128
+    """PPO rollout length per player"""
+    batch_size: int = 352
+    """PPO minibatch"""
+    gamma: float = 0.95
+    """discount"""
+    gae_lambda: float = 0.9
+    """GAE lambda"""
+    ent_coef: float = 0.01
+    """entropy bonus"""
+    learning_rate: float = 3e-4
+    """Adam step size"""
+    eval_freq: int = 110_000
+    """evaluate every N player steps"""
+    progress: bool = True
+    """progress bar"""
+    torch_threads: int = 1
+    """torch CPU threads (1 is fastest for these small MLPs)"""
 
 
 def main(args: Args) -> Path:
@@ -74,4 +92,4 @@ def main(args: Args) -> Path:
 
 
 if __name__ == "__main__":
-    main(parse(Args))
+    main(tyro.cli(Args))

@@ -6,33 +6,42 @@ scored on *test* episodes (``--test-seed``, never used for any choice) with ``ss
 evaluate``'s measure. Runs are grouped by their folder's parent (e.g. ``runs/view_dqn``) and
 reported as mean +- sd over seeds. Writes ``report.json``, ``report.md`` and ``policies.png``
 (labels ``group/seed``) into ``--out``;
-``--ship PATH`` copies the group's best run on validation to PATH (+ its normaliser).
+``--ship PATH`` copies the group's best run on validation to PATH (``X.zip`` or ``X.safetensors``:
+the SB3 zip, the safetensors pair and the normaliser, whichever exist).
+Policies are read without unpickling: ``X.safetensors`` when the run wrote it, else ``X.zip``.
 Tiny: ``python experiments/view_report.py --runs "" --baselines wide,helios --episodes 1 --cycles 50``.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from _args import parse
+import tyro
 
 
 @dataclass
 class Args:
     """Validation-selected, test-scored report of trained view policies."""
 
-    out: str = field(default="out/view_report", metadata={"help": "output folder"})
-    runs: str = field(default="", metadata={"help": "comma-separated run folders (empty: baselines only)"})
-    baselines: str = field(default="narrow,normal,wide,round_robin,random,helios,wide_scan",
-                           metadata={"help": "comma-separated baseline names"})
-    episodes: int = field(default=6, metadata={"help": "test episodes (validation uses the same number)"})
-    cycles: int = field(default=1000, metadata={"help": "cycles per episode"})
-    test_seed: int = field(default=100, metadata={"help": "first test episode seed"})
-    val_seed: int = field(default=200, metadata={"help": "first validation episode seed"})
-    ship: str = field(default="", metadata={"help": "copy the best run (by validation) of the first group here"})
+    out: str = "out/view_report"
+    """output folder"""
+    runs: str = ""
+    """comma-separated run folders (empty: baselines only)"""
+    baselines: str = "narrow,normal,wide,round_robin,random,helios,wide_scan"
+    """comma-separated baseline names"""
+    episodes: int = 6
+    """test episodes (validation uses the same number)"""
+    cycles: int = 1000
+    """cycles per episode"""
+    test_seed: int = 100
+    """first test episode seed"""
+    val_seed: int = 200
+    """first validation episode seed"""
+    ship: str = ""
+    """copy the best run (by validation) of the first group here"""
 
 
 def main(args: Args) -> dict:
@@ -41,14 +50,14 @@ def main(args: Args) -> dict:
     torch.set_num_threads(1)  # policy MLPs are tiny
     from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
     from ss2d_env.view.evaluate import evaluate_policies, plot_summary
-    from ss2d_env.view.rl import normalizer_path
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     runs = [Path(r) for r in args.runs.split(",") if r.strip()]
     chosen, val = {}, {}
     for run in runs:
-        cands = [str(run / f) for f in ("best_model.zip", "final_model.zip") if (run / f).exists()]
+        cands = [_policy_file(run / f) for f in ("best_model", "final_model")]
+        cands = [c for c in cands if c]
         if not cands:
             raise SystemExit(f"{run}: no best_model.zip or final_model.zip")
         s = evaluate_policies(cands, episodes=args.episodes, seed=args.val_seed, cycles=args.cycles, progress=False)
@@ -79,12 +88,20 @@ def main(args: Args) -> dict:
     if args.ship and groups:
         first = next(iter(groups.values()))
         run, pick = min(first, key=lambda m: val[m[0]])
-        dest = Path(args.ship)
-        atomic_write_bytes(dest, Path(pick).read_bytes())
-        if normalizer_path(pick).exists():
-            atomic_write_bytes(normalizer_path(dest), normalizer_path(pick).read_bytes())
-        print(f"shipped {pick} -> {dest}")
+        src, dest = Path(pick).with_suffix(""), Path(args.ship).with_suffix("")
+        for suffix in (".zip", ".safetensors", ".policy.json", ".normalize.json"):
+            if src.with_suffix(suffix).exists():
+                atomic_write_bytes(dest.with_suffix(suffix), src.with_suffix(suffix).read_bytes())
+        print(f"shipped {src}.* -> {dest}.*")
     return report
+
+
+def _policy_file(stem: Path) -> str | None:
+    """``stem.safetensors`` if the run wrote it (nothing in it can execute), else ``stem.zip``, else None."""
+    for suffix in (".safetensors", ".zip"):
+        if stem.with_suffix(suffix).exists():
+            return str(stem.with_suffix(suffix))
+    return None
 
 
 def _row(s: dict) -> dict:
@@ -114,4 +131,4 @@ def _markdown(r: dict) -> str:
 
 
 if __name__ == "__main__":
-    main(parse(Args))
+    main(tyro.cli(Args))

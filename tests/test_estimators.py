@@ -137,7 +137,7 @@ def test_train_and_benchmark_cli(tiny, tmp_path):
     assert list(s["players"]["pos_count"]) == ["0", "1", "2", "3", "4", "5", "6-10", ">10"]
     assert list(s["players"]["distance"]) == ["0-10", "10-20", "20-40", ">40"]
     cell = s["players"]["pos_count"]["0"]["helios"]
-    assert set(cell) == {"mean", "median", "p90", "n"} and cell["n"] > 0
+    assert set(cell) == {"mean", "median", "p90", "n", "nonfinite"} and cell["n"] > 0 and cell["nonfinite"] == 0
     assert set(s["speed_ms"]) == {"last_seen", "helios", "kalman", "dnn"}
     for f in ("heatmap_pair.png", "heatmap_all.png", "better_all.png", "summary.md", "config.json"):
         assert (out / f).stat().st_size > 100

@@ -111,13 +111,12 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
                          "width_share": dict(zip(("narrow", "normal", "wide"), (widths / widths.sum()).tolist())),
                          "goal_diff": float(np.mean(gd)), "weighted_error": float(np.mean(wtd)),
                          "weighted_error_per_episode": wtd}
-        by_pc[name] = {b: float(e[(pc >= lo) & (pc <= hi)].mean()) if ((pc >= lo) & (pc <= hi)).any() else None
-                       for b, lo, hi in POS_BUCKETS}
+        by_pc[name] = {b: _mean(e[(pc >= lo) & (pc <= hi)]) for b, lo, hi in POS_BUCKETS}
     if out:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
-        atomic_write_text(out / "by_pos_count.json", json.dumps(by_pc, indent=1))
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False))
+        atomic_write_text(out / "by_pos_count.json", json.dumps(by_pc, indent=1, allow_nan=False))
         atomic_write_text(out / "config.json", json.dumps({"policies": policies, "episodes": episodes, "seed": seed,
                                                            "cycles": cycles, "agent": agent,
                                                            "estimator": estimator}, indent=1))
@@ -127,7 +126,8 @@ def evaluate_policies(policies: list[str], *, episodes: int = 3, seed: int = 0, 
 
 
 def _mean(x: np.ndarray) -> float | None:
-    return float(x.mean()) if len(x) else None
+    """Mean error, or None (null in the strict JSON) if there is none or one is infinite."""
+    return float(x.mean()) if len(x) and np.isfinite(x).all() else None
 
 
 def format_table(summary: dict) -> str:

@@ -35,9 +35,10 @@ def learn_and_save(model, run: Path, eval_env, *, eval_seed: int, eval_freq: int
                    total_timesteps: int, progress: bool, extra_callbacks=()) -> dict:
     """Train with CSV (+TensorBoard if installed) logs and fixed-seed evaluations; save the policies.
 
-    Writes (atomically) ``best_model.zip`` (+ normaliser) at each new best evaluation, ``final_model.zip``
-    (+ normaliser) at the end, ``eval/evaluations.npz`` and ``result.json`` (wall time, steps,
-    best mean evaluation reward = minus the summed weighted error of an episode).
+    Writes (atomically) ``best_model.zip`` at each new best evaluation and ``final_model.zip`` at the
+    end, each with its safe ``.safetensors`` + ``.policy.json`` and normaliser, ``eval/evaluations.npz``
+    and ``result.json`` (wall time, steps, best mean evaluation reward = minus the summed weighted
+    error of an episode).
     """
     import time
 
