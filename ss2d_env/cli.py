@@ -16,7 +16,8 @@ import sys
 
 __all__ = ["main", "build_parser", "positive_int", "positive_float"]
 
-_SB3_POLICIES = ("learned", "learned_team")  # shipped policies that load a stable-baselines3 model (+ any .zip)
+_LEARNED_POLICIES = ("learned", "learned_team")  # shipped policies that run a torch net (as any policy file does)
+_POLICY_FILES = (".safetensors", ".zip")  # trained policy files (ss2d_env.view.rl.policy_file)
 
 
 def positive_int(text: str) -> int:
@@ -125,8 +126,8 @@ def _conditions() -> list[str]:
     return ["true_state", *_policies()]
 
 
-def _is_zip(name: str) -> bool:
-    return name.endswith(".zip")
+def _is_policy_file(name: str) -> bool:
+    return name.endswith(_POLICY_FILES)
 
 
 def _require_for_estimators(names: list[str], what: str) -> None:
@@ -142,8 +143,9 @@ def _require_for_estimators(names: list[str], what: str) -> None:
 def _require_for_policies(names: list[str], out, what: str) -> None:
     from .tools.extras import require
 
-    if any(n in _SB3_POLICIES or _is_zip(n) for n in names):
-        require("stable_baselines3", "rl", what=f"{what} with a learned policy")
+    if any(n in _LEARNED_POLICIES or _is_policy_file(n) for n in names):
+        require("torch", "torch", what=f"{what} with a learned policy")
+        require("safetensors", "torch", what=f"{what} with a learned policy")
     if out:
         require("matplotlib", "render", what=f"{what} --out")
 
@@ -467,9 +469,9 @@ def build_parser() -> argparse.ArgumentParser:
     vsub = view.add_subparsers(dest="action", required=True, metavar="ACTION")
     policies = ", ".join(_policies())
     p = _command(vsub, "evaluate", "estimation error and width use of view policies", _view_evaluate)
-    p.add_argument("--policy", type=_name_list(_policies, "view policy", _is_zip),
+    p.add_argument("--policy", type=_name_list(_policies, "view policy", _is_policy_file),
                    default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned,learned_team",
-                   help=f"comma-separated policies, of: {policies}, or a trained .zip")
+                   help=f"comma-separated policies, of: {policies}, or a trained .safetensors/.zip")
     p.add_argument("--episodes", type=positive_int, default=3, help="episodes per policy")
     p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles per episode")
@@ -477,9 +479,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--estimator", choices=_online(), default="helios", help="estimator whose error is scored")
     p.add_argument("--out", default=None, help="output folder for summary.json, summary.md, policies.png")
     p = _command(vsub, "goals", "goals of a belief team looking with each policy vs a true-state team", _view_goals)
-    p.add_argument("--policy", type=_name_list(_conditions, "condition", _is_zip),
+    p.add_argument("--policy", type=_name_list(_conditions, "condition", _is_policy_file),
                    default="true_state,normal,helios,learned,learned_team",
-                   help=f"conditions of the belief team: true_state and/or view policies, of: {policies}")
+                   help=f"conditions of the belief team: true_state and/or view policies, of: {policies}, "
+                        "or a trained .safetensors/.zip")
     p.add_argument("--games", type=positive_int, default=4, help="games per condition")
     p.add_argument("--seed", type=int, default=500, help="first game seed")
     p.add_argument("--cycles", type=positive_int, default=6000, help="cycles per game")

@@ -49,12 +49,14 @@ CASES = {  # name -> (blocked modules, argv, the line's "<what> needs <module>",
                                            "--out", "out"], "ss2d rcg replay needs matplotlib", "render"),
     "compare-beliefs/torch": (["torch"], ["rcg", "compare-beliefs", "data", "--estimators", "lstm", "--out", "out"],
                               "ss2d rcg compare-beliefs with a learned estimator needs torch", "torch"),
-    "view/stable_baselines3": (["stable_baselines3"], ["view", "evaluate", "--policy", "narrow,learned",
-                                                       "--episodes", "1", "--cycles", "10"],
-                               "ss2d view evaluate with a learned policy needs stable_baselines3", "rl"),
-    "goals/stable_baselines3": (["stable_baselines3"], ["view", "goals", "--policy", "true_state,learned_team",
-                                                        "--games", "1", "--cycles", "10"],
-                                "ss2d view goals with a learned policy needs stable_baselines3", "rl"),
+    "view/torch": (["torch"], ["view", "evaluate", "--policy", "narrow,learned", "--episodes", "1", "--cycles", "10"],
+                   "ss2d view evaluate with a learned policy needs torch", "torch"),
+    "goals/safetensors": (["safetensors"], ["view", "goals", "--policy", "true_state,learned_team", "--games", "1",
+                                            "--cycles", "10"],
+                          "ss2d view goals with a learned policy needs safetensors", "torch"),
+    "policy file/torch": (["torch"], ["view", "evaluate", "--policy", "my_run/best_model.safetensors",
+                                      "--episodes", "1", "--cycles", "10"],
+                          "ss2d view evaluate with a learned policy needs torch", "torch"),
     "view --out/matplotlib": (["matplotlib"], ["view", "evaluate", "--policy", "narrow", "--episodes", "1",
                                                "--cycles", "10", "--out", "out"],
                               "ss2d view evaluate --out needs matplotlib", "render"),
@@ -119,3 +121,16 @@ def test_each_module_is_in_the_extra_its_error_names():
              "safetensors"])])
 def test_extras_hold_what_their_commands_need(extra, modules):
     assert {DIST.get(m, m) for m in modules} <= _extras()[extra]
+
+
+def test_the_wheel_ships_every_data_file():
+    """Each file below a package's data/ folder matches a package-data glob (else a pip install lacks it)."""
+    import fnmatch
+
+    globs = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    data_files = [p for p in (ROOT / "ss2d_env").rglob("data/*") if p.is_file() and "__pycache__" not in p.parts]
+    assert data_files
+    for path in data_files:
+        package = ".".join(path.parent.parent.relative_to(ROOT).parts)
+        rel = path.relative_to(path.parent.parent).as_posix()
+        assert any(fnmatch.fnmatch(rel, g) for g in globs.get(package, [])), f"{path} is not in package-data"
