@@ -21,7 +21,7 @@ from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.envs.belief_team import BeliefPlay
 from ss2d_env.io.atomic import atomic_write, atomic_write_text
 from ss2d_env.io.paths import check_output_dir
-from ss2d_env.view.evaluate import check_count, check_names
+from ss2d_env.view.evaluate import check_count, check_names, short_labels
 from ss2d_env.view.policies import look_commands, make_policy
 
 __all__ = ["play_game", "evaluate_goals", "TRUE_STATE"]
@@ -136,7 +136,7 @@ def _plot(summary: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(1.4 * len(names) + 2, 3.2))
     ax.bar(x - 0.2, [summary[n]["goals_for"] for n in names], 0.4, label="for", color="#1b9e77")
     ax.bar(x + 0.2, [summary[n]["goals_against"] for n in names], 0.4, label="against", color="#d95f02")
-    ax.set_xticks(x, [n if len(n) < 16 else "..." + n[-13:] for n in names], rotation=20, fontsize=8)
+    ax.set_xticks(x, short_labels(names), fontsize=8)
     ax.set_ylabel("goals per game (left team)")
     ax.legend(fontsize=8)
     fig.tight_layout()
