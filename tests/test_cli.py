@@ -124,3 +124,17 @@ def test_format_pipeline_and_check_sensor():
     lines = format_check_sensor(r).splitlines()
     assert lines[0] == "4 see messages replayed: object lists 50.0000 %"
     assert lines[1] == "  dist      100.0000 % of 9" and len(lines) == 1 + 4 + 10
+
+
+def test_train_takes_player_names_and_writes_the_checkpoint(tmp_path):
+    from ss2d_env.study.generate import generate
+
+    generate(2, tmp_path / "data", cycles=60, workers=1, progress=False)
+    out = tmp_path / "ck" / "dnn"
+    res = ss2d("train", "--estimator", "dnn", "--data", str(tmp_path / "data"), "--out", str(out), "--epochs", "1",
+               "--observers", "l_9,right_9", "--model-config", '{"hidden": [8]}')
+    assert res.stdout.splitlines()[-1].startswith(f"saved {out}.safetensors")
+    assert (tmp_path / "ck" / "dnn.log.csv").exists()
+    info = json.loads((tmp_path / "ck" / "dnn.json").read_text())
+    assert info["info"]["train_config"]["observers"] == [9, 20]
+    assert info["info"]["train_config"]["model"] == {"hidden": [8]}

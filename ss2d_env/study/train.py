@@ -1,7 +1,7 @@
 """Training of a learned estimator from user-level settings (``ss2d train``, experiments, users).
 
 :func:`train_estimator` checks everything a user types (the estimator name, the observers, the
-model-config JSON) with one-line errors before any work, then calls
+model-config JSON; the numbers through ``TrainConfig``) with one-line errors before any work, then calls
 :func:`estimators.learned.train.train`. :func:`parse_model_config` reads the JSON overrides of
 the model architecture (``ModelConfig`` fields) without importing torch.
 """
@@ -9,7 +9,6 @@ the model architecture (``ModelConfig`` fields) without importing torch.
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping, Sequence
 
@@ -33,32 +32,6 @@ def parse_model_config(text: str | Mapping | None) -> dict:
     if not isinstance(value, dict):
         raise ValueError(f"--model-config must be a JSON object such as '{{\"hidden\": [128, 64]}}', got {text!r}")
     return value
-
-
-def _check_model_fields(model: dict) -> None:
-    """Each key a ``ModelConfig`` field (not ``kind``) with a value of the field's kind (imports torch)."""
-    import dataclasses
-
-    from estimators.learned.models import ModelConfig
-
-    defaults = {f.name: (f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default)
-                for f in dataclasses.fields(ModelConfig) if f.name != "kind"}
-    for key, value in model.items():
-        if key not in defaults:
-            raise ValueError(f"--model-config: unknown field {key!r}; known: {', '.join(defaults)}")
-        want = defaults[key]
-        if isinstance(want, bool):
-            ok = isinstance(value, bool)
-        elif isinstance(want, int):
-            ok = isinstance(value, int) and not isinstance(value, bool) and value >= 1
-        elif isinstance(want, list):
-            ok = (isinstance(value, list) and bool(value)
-                  and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value))
-        else:  # pragma: no cover - ModelConfig has only bool, int and list fields
-            ok = True
-        if not ok:
-            kind = {bool: "true or false", int: "an integer >= 1", list: "a non-empty list of integers >= 1"}
-            raise ValueError(f"--model-config: {key!r} must be {kind[type(want)]}, got {value!r}")
 
 
 def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.PathLike[str], *,
@@ -90,13 +63,6 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
 
     if estimator not in learned_estimators():
         raise ValueError(f"--estimator must be one of {', '.join(learned_estimators())}, got {estimator!r}")
-    for name, value in (("epochs", epochs), ("batch", batch), ("patience", patience)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    if max_games is not None and max_games < 1:
-        raise ValueError(f"max_games must be >= 1, got {max_games}")
-    if not (isinstance(lr, (int, float)) and math.isfinite(lr) and lr > 0):
-        raise ValueError(f"lr must be a finite number > 0, got {lr!r}")
     if not os.path.isdir(data):
         raise FileNotFoundError(f"data folder not found: {data}")
     overrides = parse_model_config(model_config)
@@ -104,12 +70,15 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
     check_output_file(f"{out}.safetensors", inputs=[data])
     require("torch", "torch", what="ss2d train")
     require("safetensors", "torch", what="ss2d train")
-    from estimators.learned.models import PAPER_SIZES
+    from estimators.learned.models import PAPER_SIZES, ModelConfig
     from estimators.learned.train import TrainConfig, train
 
     model = dict(PAPER_SIZES.get(estimator, {})) if paper_size else {}
     model.update(overrides)
-    _check_model_fields(model)
+    try:
+        ModelConfig.from_dict(model, kind=estimator)  # unknown keys and bad values, before any work
+    except ValueError as exc:
+        raise ValueError(f"--model-config: {exc}") from None
     cfg = TrainConfig(estimator=estimator, data=str(data), out=str(out), epochs=epochs, batch=batch, lr=float(lr),
                       patience=patience, seed=seed, max_games=max_games, threads=threads, observers=indices,
                       model=model, device=device)
