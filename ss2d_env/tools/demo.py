@@ -1,4 +1,4 @@
-"""A short demo game (the README's main job until the estimator benchmark lands).
+"""A short demo game (``ss2d demo``): score, sensing statistics and a picture of the field.
 
 Plays ``cycles`` cycles of the two scripted styles with all 22 players sensing, prints the
 score and the sensing statistics (sees per view width, mean pos_count of opponents, error of
