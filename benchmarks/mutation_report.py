@@ -33,20 +33,47 @@ import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "out" / "mutation"
-NEW = ["tests/test_known_answers.py", "tests/test_planted_bugs.py"]
+NEW = ["tests/test_known_answers.py", "tests/test_planted_bugs.py"]  # + tests/test_mut_*.py (found at run time)
+
+_MATCH = ["tests/test_match.py"]
+_SENSOR = ["tests/test_sensor_props.py", "tests/test_kernels.py", "tests/test_sensor_fidelity.py"]
+_EST = ["tests/test_estimators.py", "tests/test_plugins.py"]
+_IO = ["tests/test_episodes.py", "tests/test_faults_generate.py", "tests/test_rcg_fuzz.py", "tests/test_faults_inputs.py"]
+_RCG = ["tests/test_rcg_write.py", "tests/test_rcg_fuzz.py", "tests/test_rcg.py"]
+_BENCH = ["tests/test_estimators.py", "tests/test_faults_inputs.py"]
 
 # module -> (file to mutate, the existing tests that exercise it). The "after" stage adds NEW.
 MODULES = {
-    "commands": ("ss2d_env/core/commands.py", ["tests/test_match.py"]),
-    "fastmath": ("ss2d_env/core/fastmath.py", ["tests/test_match.py"]),
-    "last_seen": ("estimators/last_seen.py", ["tests/test_estimators.py"]),
-    "helios": ("estimators/helios.py", ["tests/test_estimators.py"]),
-    "kalman": ("estimators/kalman.py", ["tests/test_estimators.py"]),
-    "atomic": ("ss2d_env/io/atomic.py", ["tests/test_episodes.py", "tests/test_rcg_fuzz.py"]),
-    "accuracy": ("ss2d_env/study/accuracy.py", ["tests/test_estimators.py"]),
-    "evaluate": ("ss2d_env/study/evaluate.py", ["tests/test_estimators.py"]),
-    "sensor": ("ss2d_env/core/sensor.py", ["tests/test_sensor_props.py", "tests/test_kernels.py"]),
-    "rcg": ("ss2d_env/io/rcg.py", ["tests/test_rcg_write.py", "tests/test_rcg_fuzz.py"]),
+    # core: rules and physics
+    "commands": ("ss2d_env/core/commands.py", _MATCH),
+    "fastmath": ("ss2d_env/core/fastmath.py", _MATCH + ["tests/test_kernels.py"]),
+    "referee": ("ss2d_env/core/referee.py", _MATCH),
+    "field": ("ss2d_env/core/field.py", _MATCH + ["tests/test_kernels.py"]),
+    "params": ("ss2d_env/core/params.py", ["tests/test_params.py", "tests/test_rcg_write.py"]),
+    "player_types": ("ss2d_env/core/player_types.py", ["tests/test_rcg_write.py"]),
+    "constants": ("ss2d_env/core/constants.py", ["tests/test_cli_help.py", "tests/test_faults_inputs.py"]),
+    "sense_body": ("ss2d_env/core/sense_body.py", ["tests/test_sense_body.py"]),
+    "match": ("ss2d_env/core/match.py", _MATCH + ["tests/test_episodes.py", "tests/test_belief_play.py"]),
+    "scripted": ("ss2d_env/core/teams/scripted.py", _MATCH),
+    # core: the senses and the world model
+    "sensor": ("ss2d_env/core/sensor.py", _SENSOR),
+    "see_message": ("ss2d_env/core/see_message.py", _SENSOR),
+    "tracker": ("ss2d_env/core/tracker.py", ["tests/test_kernels.py", "tests/test_episodes.py"] + _EST),
+    "localization": ("ss2d_env/core/localization.py", ["tests/test_localization.py"]),
+    # estimators
+    "base": ("estimators/base.py", _EST + ["tests/test_layout.py"]),
+    "last_seen": ("estimators/last_seen.py", _EST),
+    "helios": ("estimators/helios.py", _EST),
+    "kalman": ("estimators/kalman.py", _EST),
+    # io
+    "atomic": ("ss2d_env/io/atomic.py", _IO),
+    "lock": ("ss2d_env/io/lock.py", _IO),
+    "paths": ("ss2d_env/io/paths.py", _IO),
+    "episodes": ("ss2d_env/io/episodes.py", _IO),
+    "rcg": ("ss2d_env/io/rcg.py", _RCG),
+    # the benchmark engine
+    "accuracy": ("ss2d_env/study/accuracy.py", _BENCH),
+    "evaluate": ("ss2d_env/study/evaluate.py", _BENCH),
 }
 CAUGHT = {"killed", "timeout", "segfault", "caught by type check"}
 
@@ -74,7 +101,8 @@ def _pyproject(target: str, tests: list[str]) -> str:
 
 def _scratch(stage: str, name: str) -> Path:
     target, tests = MODULES[name]
-    tests = tests + [t for t in NEW if t not in tests] if stage == "after" else tests
+    new = NEW + sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_mut_*.py"))
+    tests = tests + [t for t in new if t not in tests] if stage == "after" else tests
     work = OUT / stage / name
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
@@ -89,7 +117,8 @@ def _scratch(stage: str, name: str) -> Path:
 def run(stage: str, names: list[str], minutes: float, workers: int) -> None:
     """Run mutmut for each module in turn, stopping a module after ``minutes``."""
     mutmut = Path(sys.executable).parent / "mutmut"
-    env = dict(os.environ, SS2D_SHARED_DATA=str(ROOT.parent / "shared" / "data"), NUMBA_NUM_THREADS="1",
+    # the slices in tests/data only: the full recordings would make every mutant's run slow
+    env = dict(os.environ, SS2D_SHARED_DATA=str(OUT / "no-shared-data"), NUMBA_NUM_THREADS="1",
                OMP_NUM_THREADS="1")
     for name in names:
         work = _scratch(stage, name)
@@ -130,17 +159,17 @@ def survivors(stage: str, name: str) -> list[str]:
 
 def report(stage: str, names: list[str]) -> None:
     """Print killed / applicable per module."""
-    print(f"{'module':<10} {'file':<28} {'killed':>6} / {'applicable':<10} {'score':>6}  survived  no-tests  unchecked")
+    print(f"{'module':<12} {'file':<32} {'killed':>6} / {'applicable':<10} {'score':>6}  survived  no-tests  unchecked")
     for name in names:
         c = counts(stage, name)
         if not c:
-            print(f"{name:<10} {MODULES[name][0]:<28} (no run)")
+            print(f"{name:<12} {MODULES[name][0]:<32} (no run)")
             continue
         killed = sum(n for s, n in c.items() if s in CAUGHT)
         unchecked = c.get("not checked", 0) + c.get("check was interrupted by user", 0)
         applicable = sum(c.values()) - unchecked
         score = f"{100 * killed / applicable:5.1f}%" if applicable else "  -  "
-        print(f"{name:<10} {MODULES[name][0]:<28} {killed:>6} / {applicable:<10} {score:>6}  "
+        print(f"{name:<12} {MODULES[name][0]:<32} {killed:>6} / {applicable:<10} {score:>6}  "
               f"{c.get('survived', 0):>8}  {c.get('no tests', 0):>8}  {unchecked:>9}")
 
 
