@@ -38,7 +38,8 @@ NEW = ["tests/test_known_answers.py", "tests/test_planted_bugs.py"]  # + tests/t
 _MATCH = ["tests/test_match.py"]
 _SENSOR = ["tests/test_sensor_props.py", "tests/test_kernels.py", "tests/test_sensor_fidelity.py"]
 _EST = ["tests/test_estimators.py", "tests/test_plugins.py"]
-_IO = ["tests/test_episodes.py", "tests/test_faults_generate.py", "tests/test_rcg_fuzz.py", "tests/test_faults_inputs.py"]
+_IO = ["tests/test_episodes.py", "tests/test_faults_generate.py", "tests/test_rcg_fuzz.py",
+       "tests/test_faults_inputs.py"]
 _RCG = ["tests/test_rcg_write.py", "tests/test_rcg_fuzz.py", "tests/test_rcg.py"]
 _BENCH = ["tests/test_estimators.py", "tests/test_faults_inputs.py"]
 
