@@ -510,8 +510,8 @@ def main(argv: list[str] | None = None) -> int:
         message = " ".join(str(exc).split("\n")) or type(exc).__name__
         print(f"ss2d: error: {message}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("ss2d: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # one line: the command's own account of what was kept, if it gave one
+        print(str(exc) if exc.args and str(exc) else "ss2d: interrupted", file=sys.stderr)
         return 130
 
 

@@ -312,9 +312,9 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
         except KeyboardInterrupt:
             bar.close()
             kept = games - len(todo) + len(finished)
-            print(f"ss2d generate: interrupted; {kept} of {games} games complete in {out} "
-                  "(run the same command again to resume)", file=sys.stderr)
-            raise
+            # the message travels with the exception: the CLI prints it as its one line
+            raise KeyboardInterrupt(f"ss2d generate: interrupted; {kept} of {games} games complete in {out} "
+                                    "(run the same command again to resume)") from None
         bar.close()
         wall = time.perf_counter() - t0
         summary = {**ident, "status": "complete", "games": games, "generated": len(todo),
