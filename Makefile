@@ -4,7 +4,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: install demo test bench fidelity clean
+.PHONY: install demo test bench fidelity clean example-rllib
 
 $(BIN)/ss2d: pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -36,5 +36,12 @@ mutation: install
 	$(BIN)/pip install -q "mutmut>=3.3,<4"
 	$(BIN)/python benchmarks/mutation_report.py run --stage after --minutes 10 --workers 1
 
+# the RLlib multi-agent example in a venv of its own: ray pins gymnasium 1.2.2 (the main venv has 1.4)
+example-rllib:
+	$(PY) -m venv .venv-ray
+	.venv-ray/bin/pip install -q torch==2.13.0
+	.venv-ray/bin/pip install -q -e ".[rl]" "ray[rllib]"
+	.venv-ray/bin/python docs/examples/rllib_ppo.py --iterations 1
+
 clean:
-	rm -rf $(VENV) out .pytest_cache
+	rm -rf $(VENV) .venv-ray out .pytest_cache

@@ -26,7 +26,8 @@ def test_example_runs(script):
     assert script.name in TINY, f"give {script.name} a tiny configuration in TINY"
     need = NEEDS.get(script.name)
     if need and importlib.util.find_spec(need) is None:
-        pytest.skip(f"{script.name} needs {need!r}, not installed (pip install {need})")
+        how = "make example-rllib (ray pins gymnasium 1.2.2: own venv)" if need == "ray" else f"pip install {need}"
+        pytest.skip(f"{script.name} needs {need!r}, not installed here: {how}")
     res = subprocess.run([sys.executable, str(script), *TINY[script.name]], capture_output=True, text=True,
                          timeout=600, cwd=ROOT)
     assert res.returncode == 0, res.stderr[-3000:]

@@ -1,7 +1,8 @@
 """One team of the PettingZoo env as an SB3 VecEnv: every player is one slot of a shared policy.
 
-A small replacement for SuperSuit's ``pettingzoo_env_to_vec_env_v1`` (not installed here, and
-it needs Box/Discrete spaces where our parallel env has a Dict action). Slot ``k`` is player
+Written before the parallel env had ``parallel_action="multidiscrete"``; SuperSuit's
+``pettingzoo_env_to_vec_env_v1`` on that action does the same (``docs/examples/supersuit_ppo.py``),
+this one also keeps the team's episodes in step and needs no extra package. Slot ``k`` is player
 ``<team>_{k+1}``; the policy's ``MultiDiscrete([3, N])`` action (width, one of N neck angles in
 ``linspace(-90, 90, N)`` deg) is translated into the parallel env's Dict action. All players end
 their episode together (truncation); the VecEnv then resets the match, as SB3 expects.
