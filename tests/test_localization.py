@@ -28,12 +28,20 @@ def test_localize_real_server_messages():
     assert np.median(face_errs) < 0.6 and max(face_errs) <= 1.0 + 1e-9  # a line gives +-0.5 deg
 
 
-def test_match_with_self_localization_runs():
+def test_match_with_self_localization_localises_the_seeing_observers():
     m = Match(MatchConfig(max_cycles=40, landmarks=True, self_localization=True), seed=0)
+    errs, sees = [], 0
     while not m.done:
         m.step()
-    assert m.last_see is not None or m.cycle == 40
-    est, _, ok = localize_batch(m.last_see) if m.last_see is not None else (None, None, np.zeros(0, bool))
-    if ok.any():
-        true = m.field.pos[m.last_see.observer_index[ok]]
-        assert np.median(np.hypot(*(est[ok] - true).T)) < 1.0
+        b = m.last_see
+        if b is None:
+            continue
+        sees += 1
+        est, _, ok = localize_batch(b)
+        assert ok.mean() > 0.9  # flags are almost always in view
+        obs = b.observer_index[ok]
+        # the match keeps what the observers localised, not the true pose
+        np.testing.assert_array_equal(m.self_estimate[obs], est[ok])
+        errs.extend(np.hypot(*(est[ok] - m.field.pos[obs]).T))
+    assert sees >= 30 and len(errs) > 300
+    assert np.median(errs) < 0.3 and np.percentile(errs, 90) < 1.0

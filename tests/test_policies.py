@@ -62,7 +62,11 @@ def test_trained_sb3_policy_is_usable(tmp_path):
     path = tmp_path / "p.zip"
     model.save(path)
     s = evaluate_policies([str(path), "wide"], episodes=1, cycles=40, progress=False)
-    assert str(path) in s and 0 < s[str(path)]["mean_error"] < 100
+    again = evaluate_policies([str(path)], episodes=1, cycles=40, progress=False)
+    assert s[str(path)] == again[str(path)]  # the loaded policy acts deterministically
+    assert s["wide"]["width_share"] == {"narrow": 0.0, "normal": 0.0, "wide": 1.0}
+    share = s[str(path)]["width_share"]
+    assert abs(sum(share.values()) - 1.0) < 1e-12 and np.isfinite(s[str(path)]["mean_error"])
     with pytest.raises(FileNotFoundError):
         make_policy(str(tmp_path / "missing.zip"))
     (tmp_path / "bad.zip").write_bytes(b"not a zip")

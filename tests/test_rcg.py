@@ -122,7 +122,17 @@ def test_compare_beliefs_cli(tmp_path):
     cell = s["players"]["pos_count"]["0"]
     assert set(cell) == {"real_helios", "last_seen", "helios", "kalman"}
     assert cell["real_helios"]["n"] == cell["helios"]["n"] > 100
-    assert 0.0 < cell["real_helios"]["mean"] < 5.0 and 0.0 < cell["helios"]["mean"] < 10.0
+    assert 0.0 < cell["real_helios"]["mean"] < 5.0
+    table = s["players"]["pos_count"]
+    mean = {b: {k: table[b][k]["mean"] for k in table[b]} for b in ("0", "1", "2", "3", "6-10")}
+    # seen this cycle (the real belief's pos_count 0): nothing to dead-reckon, helios = last seen
+    assert abs(mean["0"]["helios"] - mean["0"]["last_seen"]) < 0.05
+    # unseen for 1-3 cycles: librcsc's dead reckoning beats standing still
+    for b in ("1", "2", "3"):
+        assert mean[b]["helios"] < mean[b]["last_seen"], b
+    # the older the information, the larger the error
+    ls = [mean[b]["last_seen"] for b in ("0", "1", "2", "3", "6-10")]
+    assert ls == sorted(ls)
 
 
 def test_generate_from_rcg_and_replay(tmp_path):
