@@ -77,7 +77,9 @@ def _players(text: str) -> list[int]:
 
 def _player_names(text: str) -> list[str]:
     """``left_9,20`` -> ``["l_9", "r_9"]``: the names of the real games' per-player files."""
-    return [("l" if i <= 11 else "r") + f"_{(i - 1) % 11 + 1}" for i in _players(text)]
+    from .core.constants import player_name
+
+    return [player_name(i) for i in _players(text)]
 
 
 def _teams(text: str) -> tuple[str, str]:

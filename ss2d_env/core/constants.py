@@ -5,7 +5,7 @@ Object order everywhere: ball, left_1..left_11, right_1..right_11.
 
 from __future__ import annotations
 
-__all__ = ["N_OBJECTS", "N_PLAYERS", "COUNT_MAX", "object_index", "side_of", "player_index"]
+__all__ = ["N_OBJECTS", "N_PLAYERS", "COUNT_MAX", "object_index", "side_of", "player_index", "player_name"]
 
 N_OBJECTS = 23  # ball + 22 players
 N_PLAYERS = 11  # per side
@@ -41,3 +41,9 @@ def player_index(name: str) -> int:
     if not sep or side not in ("l", "r", "left", "right") or not unum.isdigit() or not 1 <= int(unum) <= N_PLAYERS:
         raise ValueError(f"player must look like l_9, right_5 or an index 1..22, got {text!r}")
     return object_index(side, int(unum))
+
+
+def player_name(index: int) -> str:
+    """``l_9`` / ``r_5``: the short name (as in the real games' per-player files) of object ``index`` (1..22)."""
+    side = side_of(index)
+    return f"{'lr'[side]}_{index - N_PLAYERS * side}"

@@ -22,7 +22,7 @@ def _same(a: Path, b: Path) -> bool:
 
 
 def check_not_input(out: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str]]) -> None:
-    """Raise if ``out`` is one of ``inputs`` (same file through any path or link) or holds one."""
+    """Raise if ``out`` is one of ``inputs`` (the same file through any path or link)."""
     o = Path(out)
     for i in inputs:
         ip = Path(i)
@@ -54,7 +54,7 @@ def check_output_file(out: str | os.PathLike[str], inputs: Iterable[str | os.Pat
 
 
 def check_output_dir(out: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str]] = ()) -> Path:
-    """An output folder that exists or can be made and holds none of ``inputs``; returns it."""
+    """An output folder that exists or can be made and is none of ``inputs``; returns it."""
     o = Path(out)
     if o.exists() and not o.is_dir():
         raise ValueError(f"output {o} is an existing file, not a folder")
