@@ -208,6 +208,8 @@ def test_make_estimator_by_name_string_and_class(registry):
     with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: dnn, helios, joint, kalman, "
                                          r"last_seen, lstm$"):
         base.make_estimator("oracle")
+    with pytest.raises(ValueError, match="^unknown estimator 3; known: "):
+        base.make_estimator(3)
     with pytest.raises(ValueError, match=r"estimator target must look like 'module:Class', got 'estimators.helios'"):
         base.register("nocolon", "estimators.helios")
         base.make_estimator("nocolon")
