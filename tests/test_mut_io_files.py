@@ -11,6 +11,7 @@ from __future__ import annotations
 import fcntl
 import os
 import stat
+import sys
 from pathlib import Path
 
 import pytest
@@ -210,6 +211,29 @@ def test_try_lock_is_exclusive_and_non_blocking(tmp_path):
     finally:
         os.close(a)
         os.close(b)
+
+
+class _FakeMsvcrt:
+    """Windows' ``msvcrt`` as far as ``_try_lock`` uses it: ``locking(fd, mode, nbytes)``."""
+
+    LK_NBLCK = 2  # the value of Windows' _LK_NBLCK
+
+    def __init__(self, held: bool):
+        self.held, self.calls = held, []
+
+    def locking(self, *args):
+        self.calls.append(args)
+        if self.held:
+            raise OSError(36, "Resource deadlock avoided")  # what msvcrt raises after its retries
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_try_lock_on_windows_locks_one_byte_without_waiting(monkeypatch, held):
+    fake = _FakeMsvcrt(held)
+    monkeypatch.setitem(sys.modules, "fcntl", None)  # import fcntl raises ImportError, as on Windows
+    monkeypatch.setitem(sys.modules, "msvcrt", fake)
+    assert lock._try_lock(7) is (not held)
+    assert fake.calls == [(7, _FakeMsvcrt.LK_NBLCK, 1)]
 
 
 # ---------------------------------------------------------------------------------------- paths
