@@ -68,8 +68,9 @@ def test_from_arrays_masks_by_the_right_count_rows_and_copies():
     seen = np.zeros(23, int)
     seen[5] = 1
     de = np.full(23, 0.25)
-    o = Observation.from_arrays(12, 9, pos, vel, np.ones(23), counts, seen, seen, saw=1, view_width=2.0,
+    o = Observation.from_arrays(12, 9, pos, vel, np.arange(23), counts, seen, seen, saw=1, view_width=2.0,
                                 face=1, dist_error=de)
+    assert o.body.dtype == np.float64 and o.body[3] == 3.0
     assert np.isnan(o.pos[3]).all() and o.vel[3].tolist() == [0.6, 0.7]
     assert o.pos[4].tolist() == [8.0, 9.0] and o.pos[6].tolist() == [12.0, 13.0]
     assert o.vel[6].tolist() == [1.2, 1.3]
