@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from matplotlib.colors import to_rgba
 
 from estimators.base import COUNT_MAX, WorldEstimate
 from ss2d_env.core.params import ServerParams
@@ -361,7 +362,14 @@ def test_benchmark_tables_files_and_maps_by_hand(data, tmp_path, fake_replay, cl
     assert {t.get_text() for t in panels[0].texts} == {"2.0"} and {t.get_color() for t in panels[0].texts} == {"k"}
     assert [t.get_text() for t in panels[0].get_xticklabels()] == ["0-10", "10-20", "20-40", ">40"]
     assert [t.get_text() for t in panels[0].get_yticklabels()] == [b[0] for b in POS_BUCKETS]
-    assert "fewer than 2 rows" in fig.get_suptitle()
+    assert "(black: fewer than 2 rows or a non-finite error)" in fig.get_suptitle()
+    assert tuple(fig.get_size_inches()) == pytest.approx((0.6 + 2.1 * 2 + 0.8, 4.0))
+    im = panels[0].images[0]
+    assert im.cmap.name == "viridis" and tuple(im.cmap.get_bad()) == (0.0, 0.0, 0.0, 1.0) and im.origin == "lower"
+    assert panels[1].get_shared_y_axes().joined(panels[0], panels[1])
+    assert panels[0].get_ylabel() == "pos_count" and panels[1].get_xlabel() == "distance [m]"
+    assert {(t.get_ha(), t.get_va()) for t in panels[0].texts} == {("center", "center")}
+    assert [ax.get_ylabel() for ax in fig.axes if not ax.get_title()] == ["mean error [m]"]  # the colorbar
     assert "observer 9 -> target 5" in figs["heatmap_pair.png"].get_suptitle()
     for f in ("heatmap_pair.png", "heatmap_all.png", "better_all.png", "better_pair.png", "summary.json"):
         assert (out / f).exists(), f
@@ -386,16 +394,32 @@ def test_benchmark_pairwise_three_percent_rule(data, tmp_path, fake_replay, monk
     pair = figs["better_pair.png"].axes[0].images[0].get_array()
     assert (~np.ma.getmaskarray(pair)).sum() == 2  # observer 9 -> left_5: only 6-10 and >10 at 0-10 m
     assert "(grey: within 3 %, black: < 2 rows)" in fig.get_suptitle()
+    assert tuple(fig.get_size_inches()) == pytest.approx((12.0, 6.0))  # 3 inches per panel, 4 x 2
+    # the titles' colours: +1 (the first better) green, -1 orange, 0 grey, missing black
+    im = axes[0].images[0]
+    assert im.cmap(im.norm(1.0)) == to_rgba("#1b9e77") and im.cmap(im.norm(-1.0)) == to_rgba("#d95f02")
+    assert im.cmap(im.norm(0.0)) == to_rgba("#bbbbbb") and tuple(im.cmap.get_bad()) == (0.0, 0.0, 0.0, 1.0)
+    assert im.origin == "lower"
+    assert [t.get_text() for t in axes[0].get_xticklabels()] == ["0-10", "10-20", "20-40", ">40"]
+    assert [t.get_text() for t in axes[0].get_yticklabels()] == [b[0] for b in POS_BUCKETS]
+    assert "which estimator is better, 9 -> 5" in figs["better_pair.png"].get_suptitle()
 
 
-def test_benchmark_one_estimator_draws_no_pairwise_map(data, tmp_path, fake_replay):
+def test_benchmark_one_estimator_draws_no_pairwise_map(data, tmp_path, fake_replay, monkeypatch):
     out = tmp_path / "o"
+    out.mkdir()  # an existing folder is written into
+    figs = {}
+    save = accuracy._save_fig
+    monkeypatch.setattr(accuracy, "_save_fig", lambda fig, path: (figs.setdefault(path.name, fig), save(fig, path)))
     run_benchmark(data, [NAME["A"]], out, pair=(9, 1), observers=[9, 5], progress=False, seed=3)
     assert not (out / "better_all.png").exists() and not (out / "better_pair.png").exists()
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["observers"] == [9, 5] and cfg["pair"] == [9, 1] and cfg["seed"] == 3 and cfg["min_n"] == 30
     assert cfg["games"] == ["game_00000.npz", "game_00001.npz"] and cfg["rows"] == 2 * 2 * 13 * 22
     assert (out / "heatmap_pair.png").read_bytes()[:4] == b"\x89PNG"
+    # all errors 1 m: the colour scale still reaches 1 m, and a 1 m cell is written in black
+    panel = figs["heatmap_all.png"].axes[0]
+    assert panel.images[0].get_clim() == (0.0, 1.0) and {t.get_color() for t in panel.texts} == {"k"}
 
 
 def test_benchmark_missing_and_nonfinite_lines(data, tmp_path, fake_replay):
