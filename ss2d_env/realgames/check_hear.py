@@ -123,7 +123,7 @@ def _parse_hear(msg: str) -> tuple[int, str, int | None, int, str]:
         if team == "opp":
             return int(t), "opp", int(who), 0, _quoted(rest)[0]
         raise ValueError(f"expected 'our' or 'opp' after the direction, got {team!r}")
-    return int(t), "other", None, 0, rest
+    return int(t), "other", None, 0, f"{who} {rest}".strip()
 
 
 def read_heard(path: str | Path) -> list[HeardMessage]:
