@@ -213,3 +213,47 @@ def test_batch_without_landmarks_is_a_clear_error():
     b.lines = None
     with pytest.raises(ValueError, match="landmark"):
         localize_batch(b)
+
+
+def test_batch_row_without_lines_does_not_stop_the_next_rows():
+    pos = np.zeros((23, 2))
+    pos[:, 0] = np.linspace(-40, 40, 23)
+    pos[:, 1] = 20.0
+    pos[1], pos[2] = (-20.0, 5.0), (10.0, -3.0)
+    b = see_full(ServerParams(), np.random.default_rng(0), observer_index=np.array([1, 2]), pos=pos,
+                 vel=np.zeros((23, 2)), body=np.r_[0.0, 0.3, -0.5, np.zeros(20)], neck=np.zeros(23),
+                 view_width=np.array([2, 2]))
+    b.lines.seen[0] = False  # the first observer sees no line
+    p, f, ok = localize_batch(b)
+    assert ok.tolist() == [False, True] and np.isnan(p[0]).all()
+    assert np.hypot(*(p[1] - pos[2])) < 0.5 and abs(f[1] + 0.5) <= math.radians(0.5) + 1e-9
+
+
+def test_batch_error_names_the_config():
+    b = _batch((-20.0, 5.0), 0.3)
+    b.lines = None
+    with pytest.raises(ValueError, match=r"MatchConfig\(landmarks=True\)"):
+        localize_batch(b)
+
+
+def _near_right_line(body_deg):
+    """An observer 0.1 m inside the right line looking almost along it (|alpha| = 89.6 deg)."""
+    b = _batch((52.4, 0.0), math.radians(body_deg), width=0)
+    j = 1  # "l r"
+    assert b.lines.seen[0].tolist() == [False, True, False, False] and b.lines.dir[0, j] == 0.0
+    return localize_batch(b)
+
+
+def test_line_token_zero_from_alpha_minus_89_6():
+    # alpha = -89.6 deg prints rint(-89.6 + 90) = 0: the face is normal + 90 deg, i.e. +90
+    _, face, ok = _near_right_line(89.6)
+    assert ok[0] and math.degrees(face[0]) == pytest.approx(90.0)
+
+
+@pytest.mark.xfail(strict=True, reason="bug: a line token 0 is ambiguous (alpha = +-89.5..90 deg); "
+                   "face_from_line always takes alpha = -90 and the face can come out 180 deg off "
+                   "(ss2d_env/core/localization.py:42, no flag check with one line)")
+def test_line_token_zero_from_alpha_plus_89_6():
+    # alpha = +89.6 deg prints rint(89.6 - 90) = -0 -> "0": the true face is -89.6 deg
+    _, face, ok = _near_right_line(-89.6)
+    assert ok[0] and abs(math.degrees(face[0]) + 89.6) < 1.0
