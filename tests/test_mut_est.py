@@ -12,6 +12,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import estimators.base as base
 from estimators.base import COUNT_MAX, Observation
@@ -701,3 +703,19 @@ def test_kalman_error_grows_by_the_predicted_covariance():
     expect = math.sqrt(0.03 + 1 + q / 4 + _s_t(10.0) ** 2 + 1 + q / 4)
     assert est.predict().error[5] == pytest.approx(expect, rel=1e-12)
     assert est.unseen[5] == 1
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.integers(0, COUNT_MAX), min_size=23, max_size=23),
+       st.lists(st.floats(-60.0, 60.0), min_size=46, max_size=46))
+def test_last_seen_property(counts, xy):
+    """Last seen = the observation's positions; error 0.6 m per cycle of pos_count, inf when never seen."""
+    o = obs(1)
+    o.pos = np.array(xy).reshape(23, 2)
+    o.pos_count = np.array(counts)
+    est = LastSeen()
+    est.update(o)
+    w = est.predict()
+    np.testing.assert_array_equal(w.pos, o.pos)
+    want = [math.inf if c == COUNT_MAX else 0.6 * c for c in counts]
+    np.testing.assert_allclose(w.error, want, rtol=1e-12)

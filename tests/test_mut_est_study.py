@@ -15,6 +15,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from matplotlib.colors import to_rgba
 
 from estimators.base import COUNT_MAX, WorldEstimate
@@ -478,3 +480,36 @@ def test_benchmark_without_scored_rows(tmp_path, fake_replay):
     with pytest.raises(ValueError, match=r"^no scored rows \(no play_on cycles with seen objects\)$"):
         run_benchmark(d, [NAME["A"]], tmp_path / "o", progress=False)
     assert not (tmp_path / "o").exists()
+
+
+# ================================================================ properties
+
+_finite = st.floats(-200.0, 200.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 2000), st.floats(0.0, 200.0), st.floats(0.0, 100.0)), min_size=1,
+                max_size=40))
+def test_buckets_partition_the_rows(rows):
+    """Every row lands in exactly one pos_count bucket and one distance bucket; counts add up."""
+    pc = np.array([r[0] for r in rows])
+    dist = np.array([r[1] for r in rows])
+    err = {"e": np.array([r[2] for r in rows])}
+    for values, buckets in ((pc, POS_BUCKETS), (dist, DIST_BUCKETS)):
+        t = bucket_table(values, err, buckets)
+        assert sum(c["e"]["n"] for c in t.values()) == len(rows)
+        total = sum(c["e"]["mean"] * c["e"]["n"] for c in t.values() if c["e"]["n"])
+        assert total == pytest.approx(err["e"].sum(), rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_finite, _finite, _finite, _finite), min_size=1, max_size=20))
+def test_position_errors_are_euclidean(rows):
+    """For finite estimates the error is the Euclidean distance, symmetric in estimate and truth."""
+    pred = np.array([r[:2] for r in rows])
+    truth = np.array([r[2:] for r in rows])
+    e = position_errors(pred, truth)
+    want = [math.dist(p, q) for p, q in zip(pred.tolist(), truth.tolist())]
+    np.testing.assert_allclose(e, want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(position_errors(truth, pred), e, rtol=1e-12, atol=1e-12)
+    assert missing_rows(pred) == 0
