@@ -244,6 +244,23 @@ def _rcg_check_sensor(args) -> int:
     return 0
 
 
+def _rcg_check_hear(args) -> int:
+    from .realgames.check_hear import check_hear, format_check_hear
+
+    r = check_hear(args.game_dir, observers=args.observers)
+    print(json.dumps(r) if args.json else format_check_hear(r))
+    return 0
+
+
+def _rcg_check_physics(args) -> int:
+    from .realgames.check_physics import check_physics, format_check_physics
+
+    r = check_physics(args.game_dir, model=args.model, use_log_effort=args.use_log_effort,
+                      use_log_types=args.use_log_types, max_frames=args.max_frames)
+    print(json.dumps(r) if args.json else format_check_physics(r))
+    return 0
+
+
 def _rcg_compare_beliefs(args) -> int:
     _require_for_estimators(args.estimators, "ss2d rcg compare-beliefs")
     from .realgames.compare_beliefs import compare_beliefs
@@ -446,6 +463,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--observers", type=_player_names, default=None,
                    help="players, e.g. l_9,r_5 (default: every see_*.csv.gz of the folder)")
     p.add_argument("--max-frames", type=positive_int, default=None, help="replay only the first N frames")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p = _command(rsub, "check-hear", "the say/hear rules on a real game's says, attention and states, "
+                 "against the messages its players really heard", _rcg_check_hear)
+    p.add_argument("game_dir", help="folder with raw/game.rcg[.gz], raw/game.rcl[.gz] and heard_*.txt.gz")
+    p.add_argument("--observers", type=_player_names, default=None,
+                   help="players, e.g. l_9,r_1 (default: every heard_*.txt.gz of the folder)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p = _command(rsub, "check-physics", "one-step replay of a real game: the rcl's commands on the rcg's "
+                 "states, each object's error against the server's noise bound", _rcg_check_physics)
+    p.add_argument("game_dir", help="folder with raw/game.rcg[.gz] and raw/game.rcl[.gz]")
+    p.add_argument("--model", choices=("project",), default="project",
+                   help="the one-step model: project = today's core functions, player type 0, effort 1")
+    p.add_argument("--use-log-effort", action="store_true",
+                   help="diagnostic: each player's effort from the rcg's (s stamina effort ...) instead of 1")
+    p.add_argument("--use-log-types", action="store_true",
+                   help="diagnostic: each player's heterogeneous type from the rcg's player_type lines")
+    p.add_argument("--max-frames", type=positive_int, default=None, help="read only the first N frames")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "compare-beliefs", "estimators vs the real HELIOS world model on a real game",
                  _rcg_compare_beliefs)
