@@ -155,6 +155,8 @@ def test_close_ball_is_still_the_ball(path):
     t.update(batch(a), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))
     assert t.seen[0, 0] and t.ident[0, 0] and t.pos_count[0, 0] == 0
     assert t.pos[0, 0, 0] < 0  # behind
+    _, slot, anon = t.last_assignment
+    assert slot[0, 0] == 0 and not anon[0].any()  # the ball is never an anonymous sighting
 
 
 def _remember(t, slot, xy, count, r=0, dist_error=0.0):
@@ -215,28 +217,34 @@ def test_team_matters_except_for_close_players(path, association):
     assert t.seen[0, 5] and t.seen.sum() == 1
 
 
+def _mid(seen, q=0.1):
+    """The notes' table midpoint, written here again."""
+    lo = math.exp((round(math.log(seen - 0.05) / q) - 0.5) * q)
+    hi = math.exp((round(math.log(seen + 0.049999) / q) + 0.49999) * q)
+    return (lo + hi) / 2
+
+
 def test_sequential_takes_message_order_global_takes_nearest_pairs(path):
-    # right_3 (14) remembered at x = 20, right_4 (15) at x = 22; sightings at 21.2 (col 14) then 22.1 (col 15)
-    res = {}
+    # tokens 20.0 (col 14) and 22.0 (col 15) land at m1 ~ 20.1 and m2 ~ 22.2 (different buckets);
+    # right_3 (14) remembered at m1 - 1.5, right_4 (15) at m1 + 1.2, both seen last cycle
+    # (gate 1.155 + 3 = 4.155 m). Sequential: the first sighting takes its nearest (15, 1.2 m),
+    # the second what is left (14, 3.6 m). Global: the nearest pair (m2, 15: 0.9 m) goes first.
+    m1, m2 = _mid(20.0), _mid(22.0)
+    assert 19.9 < m1 < 20.3 and 22.0 < m2 < 22.4
+    want = {"sequential": (m2, m1), "global": (m1, m2)}  # (x of slot 14, x of slot 15)
     for association in ("sequential", "global"):
         t = tracker(association=association)
-        _remember(t, 14, (20.0, 0.0), 1)
-        _remember(t, 15, (22.0, 0.0), 1)
+        _remember(t, 14, (m1 - 1.5, 0.0), 1)
+        _remember(t, 15, (m1 + 1.2, 0.0), 1)
         a = blank()
-        see(a, 14, 21.2, 0, ident=False)
-        see(a, 15, 22.1, 0, ident=False)
+        see(a, 14, 20.0, 0, ident=False)
+        see(a, 15, 22.0, 0, ident=False)
         t.update(batch(a), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))
-        m1, m2 = (float(unquantize_distance(d, 0.1)[0]) for d in (21.2, 22.1))
-        res[association] = (t.pos[0, 14, 0], t.pos[0, 15, 0], m1, m2)
+        assert (t.pos[0, 14, 0], t.pos[0, 15, 0]) == pytest.approx(want[association], abs=1e-9)
+        assert t.seen[0].sum() == 2 and not t.ident[0, 14] and not t.ident[0, 15]
         _, slot, anon = t.last_assignment
         assert anon[0].tolist() == [j in (14, 15) for j in range(23)]
-    x14, x15, m1, m2 = res["sequential"]
-    # the first sighting takes its nearest (m1 nearer 22 than 20), the second what is left
-    assert abs(m1 - 22.0) < abs(m1 - 20.0)
-    assert x15 == pytest.approx(m1) and x14 == pytest.approx(m2)
-    x14, x15, m1, m2 = res["global"]
-    if abs(m2 - 22.0) < abs(m1 - 22.0):  # the nearest pair overall goes first
-        assert x15 == pytest.approx(m2) and x14 == pytest.approx(m1)
+        assert slot[0, 14] == (15 if association == "sequential" else 14)
 
 
 @pytest.mark.parametrize("association", ["sequential", "global"])
@@ -295,3 +303,18 @@ def test_state_is_assignable():
     t.pos = np.ones((1, 23, 2))
     assert t.state.pos is t.pos and t.state.vel is st.vel and (t.pos == 1).all()
     assert t.last_assignment is None
+
+
+def test_sightings_without_optional_fields(path):
+    # no body_dir / head_dir / team arrays: the team reads as shown, no body is taken
+    a = blank()
+    see(a, 3, 10.0, 0, chg=(0.0, 0.0))
+    see(a, 14, 10.0, 5, ident=False)
+    for key in ("body_dir", "head_dir", "team"):
+        a[key] = None
+    t = tracker()
+    _remember(t, 5, (9.9, 0.5), 1)  # a left slot near the numberless right sighting: not taken
+    t.update(batch(a), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))
+    assert t.seen[0, 3] and t.body_count[0, 3] == COUNT_MAX and t.vel_count[0, 3] == 0
+    assert t.vel[0, 3] == pytest.approx([0.0, 0.0])
+    assert t.seen[0, 12] and not t.seen[0, 5]
