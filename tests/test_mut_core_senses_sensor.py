@@ -411,3 +411,33 @@ def test_line_custom_pitch_size():
     ls = see_lines(np.array([[0.0, 0.0]]), np.array([0.0]), np.array([0.0]), p)
     assert ls.seen[0].tolist() == [False, True, False, False]
     assert ls.dist[0, 1] == pytest.approx(49.9)  # e^3.91 = 49.899
+
+
+try:
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+except ImportError:  # pragma: no cover - hypothesis is a test dependency
+    given = None
+
+if given is not None:
+    coord = st.floats(-60.0, 60.0, allow_nan=False)
+    ang = st.floats(-math.pi, math.pi, allow_nan=False)
+
+    @settings(max_examples=60, deadline=None)
+    @given(ox=coord, oy=coord, px=coord, py=coord, body=ang, neck=st.floats(-math.pi / 2, math.pi / 2),
+           width=st.integers(0, 2), vx=st.floats(-2, 2), vy=st.floats(-2, 2))
+    def test_property_tokens_equal_the_notes_formulas(ox, oy, px, py, body, neck, width, vx, vy):
+        """Any observer, any object: the numpy reference gives the notes' tokens."""
+        half = float(half_cone_rad(width))
+        if math.hypot(px - ox, py - oy) < 1e-6:
+            return
+        s = see_objects(observers((ox, oy), body, neck, half), WorldArrays(np.array([[px, py]]),
+                                                                          np.array([[vx, vy]])),
+                        PLAYER._replace(ident_far=(1e3, 2e3)), np.random.default_rng(0))
+        kind, D, a, dchg, wchg = ref((ox, oy), body, neck, half, (px, py), (vx, vy), (0.0, 0.0))
+        assert s.kind[0, 0] == kind
+        if kind != ABSENT:
+            assert s.dist[0, 0] == pytest.approx(D, abs=1e-9) and s.dir[0, 0] == a
+        if kind == SEEN:
+            assert s.dist_chg[0, 0] == pytest.approx(dchg, abs=1e-9)
+            assert s.dir_chg[0, 0] == pytest.approx(wchg, abs=1e-9)
