@@ -231,6 +231,15 @@ def test_focus_point_moves_distances(path):
     want = round((10.0 - ((f - qf_) + (10.0 - math.exp(2.3))) / 2) / 0.1) * 0.1
     assert b2.ball.dist[0, 0] == pytest.approx(want)
     assert (run(focus_dist=np.array([0.0]), focus_dir=np.array([1.0])).ball.dist == b0.ball.dist).all()
+    # body 0.4 + neck -0.4: the head still looks at +x, the focus is 10 m along it (on the ball)
+    body, neck = np.zeros(23), np.zeros(23)
+    body[1], neck[1] = 0.4, -0.4
+    b3 = run(body=body, neck=neck, focus_dist=np.array([10.0]), focus_dir=np.array([0.0]))
+    assert b3.ball.dist[0, 0] == pytest.approx(b.ball.dist[0, 0])
+    # body 0.3, neck 0.2, focus_dir -0.5: again along +x
+    body[1], neck[1] = 0.3, 0.2
+    b4 = run(body=body, neck=neck, focus_dist=np.array([10.0]), focus_dir=np.array([-0.5]))
+    assert b4.ball.dist[0, 0] == pytest.approx(b.ball.dist[0, 0])
 
 
 def test_gaussian_see_is_not_quantised(path):
