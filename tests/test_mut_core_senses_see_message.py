@@ -214,32 +214,34 @@ def test_per_observer_worlds_and_views(path):
     assert run(body=body, width=2).ball.kind[0, 0] == SEEN and run(body=body, width=1).ball.kind[0, 0] == 0
 
 
+def _qfocus(d, f, q=0.1):
+    qd_, qf_ = math.exp(round(math.log(d + 1e-10) / q) * q), math.exp(round(math.log(f + 1e-10) / q) * q)
+    return round(max(0.0, d - ((f - qf_) + (d - qd_)) / 2) / 0.1) * 0.1
+
+
 def test_focus_point_moves_distances(path):
-    b0 = run()
-    b = run(focus_dist=np.array([10.0]), focus_dir=np.array([0.0]))  # the focus on the ball
-    # the ball: d = 10, f = 0 -> observed = 10 - ((0 - ~0) + (10 - e^2.3)) / 2
-    want = round((10.0 - ((0.0 - math.exp(-23.0)) + (10.0 - math.exp(2.3))) / 2) / 0.1) * 0.1
-    assert b.ball.dist[0, 0] == pytest.approx(want) and b0.ball.dist[0, 0] == pytest.approx(10.0)
-    # right_1 at 15 m: f = 5
-    d, f = 15.0, 5.0
-    qd_, qf_ = math.exp(round(math.log(d) / 0.1) * 0.1), math.exp(round(math.log(f) / 0.1) * 0.1)
-    assert b.players.dist[0, 11] == pytest.approx(round((d - ((f - qf_) + (d - qd_)) / 2) / 0.1) * 0.1)
-    # the focus direction is relative to the head
-    b2 = run(focus_dist=np.array([10.0]), focus_dir=np.array([math.pi]))  # focus 10 m behind
-    f = 20.0
-    qf_ = math.exp(round(math.log(f) / 0.1) * 0.1)
-    want = round((10.0 - ((f - qf_) + (10.0 - math.exp(2.3))) / 2) / 0.1) * 0.1
-    assert b2.ball.dist[0, 0] == pytest.approx(want)
-    assert (run(focus_dist=np.array([0.0]), focus_dir=np.array([1.0])).ball.dist == b0.ball.dist).all()
-    # body 0.4 + neck -0.4: the head still looks at +x, the focus is 10 m along it (on the ball)
+    pos = world()
+    pos[0] = (10.45, 0.0)  # ln 10.45 = 2.3466 -> e^2.3 = 9.974: the plain token is 10.0
+    b0 = run(pos=pos)
+    assert b0.ball.dist[0, 0] == pytest.approx(10.0)
+    b = run(pos=pos, focus_dist=np.array([10.45]), focus_dir=np.array([0.0]))  # the focus on the ball
+    assert _qfocus(10.45, 0.0) == pytest.approx(10.2)  # 10.45 - (0 + 0.476) / 2 = 10.212
+    assert b.ball.dist[0, 0] == pytest.approx(10.2)
+    # right_1 at 15 m: f = 4.55
+    assert b.players.dist[0, 11] == pytest.approx(_qfocus(15.0, 15.0 - 10.45))
+    # the focus direction is relative to the head: 10.45 m behind, f = 20.9
+    b2 = run(pos=pos, focus_dist=np.array([10.45]), focus_dir=np.array([math.pi]))
+    assert b2.ball.dist[0, 0] == pytest.approx(_qfocus(10.45, 20.9))
+    assert (run(pos=pos, focus_dist=np.array([0.0]), focus_dir=np.array([1.0])).ball.dist == b0.ball.dist).all()
+    # body 0.4 + neck -0.4: the head still looks at +x, the focus is on the ball again
     body, neck = np.zeros(23), np.zeros(23)
     body[1], neck[1] = 0.4, -0.4
-    b3 = run(body=body, neck=neck, focus_dist=np.array([10.0]), focus_dir=np.array([0.0]))
-    assert b3.ball.dist[0, 0] == pytest.approx(b.ball.dist[0, 0])
+    b3 = run(pos=pos, body=body, neck=neck, focus_dist=np.array([10.45]), focus_dir=np.array([0.0]))
+    assert b3.ball.dist[0, 0] == pytest.approx(10.2)
     # body 0.3, neck 0.2, focus_dir -0.5: again along +x
     body[1], neck[1] = 0.3, 0.2
-    b4 = run(body=body, neck=neck, focus_dist=np.array([10.0]), focus_dir=np.array([-0.5]))
-    assert b4.ball.dist[0, 0] == pytest.approx(b.ball.dist[0, 0])
+    b4 = run(pos=pos, body=body, neck=neck, focus_dist=np.array([10.45]), focus_dir=np.array([-0.5]))
+    assert b4.ball.dist[0, 0] == pytest.approx(10.2)
 
 
 def test_gaussian_see_is_not_quantised(path):
