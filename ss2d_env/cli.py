@@ -261,6 +261,14 @@ def _rcg_check_physics(args) -> int:
     return 0
 
 
+def _rcg_says(args) -> int:
+    from .realgames.says import format_says, says_in_game_dir
+
+    r = says_in_game_dir(args.game_dir)
+    print(json.dumps(r) if args.json else format_says(r))
+    return 0
+
+
 def _rcg_compare_beliefs(args) -> int:
     _require_for_estimators(args.estimators, "ss2d rcg compare-beliefs")
     from .realgames.compare_beliefs import compare_beliefs
@@ -480,6 +488,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--use-log-types", action="store_true",
                    help="diagnostic: each player's heterogeneous type from the rcg's player_type lines")
     p.add_argument("--max-frames", type=positive_int, default=None, help="read only the first N frames")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p = _command(rsub, "says", "decode a real game's say messages in librcsc's formats: decode rate, counts "
+                 "per type and team, positions against the truth", _rcg_says)
+    p.add_argument("game_dir", help="folder with raw/game.rcl[.gz] (and truth.npz for the accuracy)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "compare-beliefs", "estimators vs the real HELIOS world model on a real game",
                  _rcg_compare_beliefs)
