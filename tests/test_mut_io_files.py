@@ -290,6 +290,7 @@ def test_output_file_checks(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match=r"^output .* is a folder; give a file name$"):
         check_output_file(tmp_path)
     (tmp_path / "plain").write_text("x")
+    assert check_output_file(tmp_path / "plain") == tmp_path / "plain"  # an existing writable file is fine
     with pytest.raises(ValueError, match=r"^cannot write .*plain.x/y\.csv: .*plain is not a folder$"):
         check_output_file(tmp_path / "plain" / "x" / "y.csv")
     _deny_write(monkeypatch, tmp_path / "plain")
