@@ -330,9 +330,9 @@ def test_full_game1_matches_the_issue_counts():
     r = check_physics(game)
     assert r["transitions"] == 4583  # the issue's count of play_on transitions
     assert r["ball"]["free"]["within_noise"] > 0.99
-    assert r["player_steps_within_noise"] < 0.9
-    fixed = check_physics(game, use_log_effort=True, use_log_types=True)
-    assert fixed["collision_free_player_steps_within_noise"] > 0.98
+    assert r["player_states_within_noise"] < 0.6  # the issue: 43.2 % (position and velocity)
+    dash = r["players"]["dash"]
+    assert dash["err_mean"] > 1.5 * dash["noise_floor"]  # the issue: 0.063 m against 0.028
 
 
 def test_full_game0_log_values_explain_the_dashes():
@@ -340,4 +340,5 @@ def test_full_game0_log_values_explain_the_dashes():
     game = shared_file("helios_games", "game0", "raw", "game.rcg.gz").parent.parent
     fixed = check_physics(game, use_log_effort=True, use_log_types=True)
     assert fixed["players"]["dash"]["within_noise"] > 0.98
+    assert fixed["collision_free_player_steps_within_noise"] > 0.98
     assert fixed["input"]["unknown_commands"] == 0 and fixed["input"]["malformed_commands"] == 0
