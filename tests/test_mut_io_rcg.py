@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.referee import PLAY_MODES
 from ss2d_env.io import rcg
 from ss2d_env.io.rcg import COUNT_FIELDS, PLAYER_FIELDS, RcgError, RcgFrame, RcgHeader, read_rcg, write_rcg
 
@@ -419,6 +421,22 @@ def test_show_line_defaults_arm_attention_and_low_quality():
                     f"{C0}))")
 
 
+def test_show_line_counters_clip_negatives_and_all_negative_rows_are_zeros():
+    players = np.full((22, len(PLAYER_FIELDS)), np.nan)
+    players[[1, 2], 0:2] = 0.0
+    c = np.full((22, 12), -1)
+    c[2] = [3] * 11 + [-1]  # a ULG5 row: no change_focus counter
+    line = rcg._show_line(_frame(players=players, counts=c))
+    assert f"((l 2) 0 0x1 0 0 0 0 0 0 (v h 90) (fp 0 0) (s 8000 1 1 130600) {C0})" in line
+    assert "((l 3) 0 0x1 0 0 0 0 0 0 (v h 90) (fp 0 0) (s 8000 1 1 130600) (c 3 3 3 3 3 3 3 3 3 3 3 0))" in line
+
+
+def test_write_rcg_takes_server_params_as_a_dataclass(tmp_path):
+    path = tmp_path / "p.rcg"
+    write_rcg(path, [_frame()], server_param=ServerParams(visible_distance=4.5))
+    assert "(visible_distance 4.5)" in path.read_text().splitlines()[1]
+
+
 def test_write_rcg_lines_in_the_servers_order(tmp_path):
     frames = [_frame(cycle=0, play_mode="before_kick_off"), _frame(cycle=1, play_mode="kick_off_l"),
               _frame(cycle=2, play_mode="kick_off_l"), _frame(cycle=3, play_mode="play_on", score=(1, 0)),
@@ -542,9 +560,12 @@ def test_episode_frames_types_default_to_zero():
 
 
 def test_rcg_episodes_splits_halves_and_parts(tmp_path):
-    lines = ['(server_param (half_time 300))', "(playmode 0 play_on)"]
+    lines = ['(server_param (half_time 300))', "(player_param (pt_max 2))", "(team 0 HL HR 0 0)",
+             "(playmode 0 play_on)"]
     p2 = "((l 2) 4 0x1 -1 2 0.5 0.25 90 -45 (v h 60) (fp 3 10) (s 8000 1 1 130600))"
     for cyc in range(2998, 3004):  # the second half starts after cycle half_time * 10 = 3000
+        if cyc == 3002:
+            lines += ["(playmode 3002 foul_charge_l)", "(team 3002 HL HR 1 2)"]
         lines.append(_show(cyc, L1, p2, ball=f"{cyc - 2997} 0 0.1 0"))
     path = _log(tmp_path, *lines)
     eps = rcg.rcg_episodes(path, seed=5, halves=True)
@@ -558,6 +579,17 @@ def test_rcg_episodes_splits_halves_and_parts(tmp_path):
     assert a["view_width"][0, 1] == 2 and a["view_width"][0, 2] == 0 and a["view_width"][0, 3] == 1
     assert a["focus"][0, 2].tolist() == pytest.approx([3, math.radians(10)])
     assert not a["saw"][:, 0].any()
+    # the see counters start at 0 in each piece: narrow every cycle, normal every 2nd, wide every 3rd
+    assert a["saw"][:, 2].tolist() == [True] * 3 and a["saw"][:, 1].tolist() == [False, False, True]
+    assert a["saw"][:, 3].tolist() == [False, True, False]
+    assert eps[0].arrays["saw"][:, 1].tolist() == [False, False, True]
+    assert [PLAY_MODES[m] for m in a["play_mode"]] == ["play_on", "other", "other"]
+    assert a["score"].tolist() == [[0, 0], [1, 2], [1, 2]]
+    m = eps[1].meta
+    assert m["final_score"] == [1, 2] and m["team_names"] == ["HL", "HR"] and m["teams"] == ["rcg", "rcg"]
+    assert m["sensor_mode"] == "quantize" and m["source"] == str(path) and m["version"] == 1
+    assert m["rcg_server_param"] == {"half_time": 300.0} and m["rcg_player_param"] == {"pt_max": 2.0}
+    assert m["player_types"] == [] and m["params"]["half_time"] == 300 and m["seed"] == 5
     assert eps[0].meta["player_type_ids"][:2] == [0, 4]
     parts = rcg.rcg_episodes(path, parts=3)
     assert [e.meta["frames"] for e in parts] == [[0, 2], [2, 4], [4, 6]]
