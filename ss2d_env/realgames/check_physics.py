@@ -177,7 +177,7 @@ class OneStep:
 def noise_bound(rand, vprime) -> np.ndarray:
     """The server's largest movement noise ``rand * |v'|`` [m] plus the log's rounding ``ROUNDING``.
 
-    >>> float(noise_bound(0.1, np.array([[0.3, 0.4]]))[0])
+    >>> round(float(noise_bound(0.1, np.array([[0.3, 0.4]]))[0]), 6)
     0.0503
     """
     vprime = np.asarray(vprime, dtype=np.float64)
