@@ -275,3 +275,21 @@ def test_rules_are_cached_per_params_object():
     for i, pp in enumerate(many):
         assert sm._ident_lengths(pp)[0][1] == float(i)
     assert sm._ident_lengths(many[0])[0][1] == 0.0  # evicted and rebuilt: still right
+
+
+def test_parsed_numbers_are_what_a_reader_gets():
+    from ss2d_env.core.see_message import _num
+
+    for x, want, typ in ((9.0, 9, int), (-0.0, 0, int), (0.0, 0, int), (18.400000000000002, 18.4, float),
+                         (1e6, 1e6, float), (-0.732, -0.732, float), (-3.0, -3, int), (1234567.0, 1.23457e6, float)):
+        got = _num(x)
+        assert got == want and type(got) is typ
+
+
+def test_tokens_mode_slots_of_team_less_players(path):
+    p = ServerParams(team_far_length=4.0, team_too_far_length=5.0)
+    objs = message_objects(run(p), 0, tokens=True)
+    players = [o for o in objs if o["kind"] == "player"]
+    assert [o["name"] for o in players] == ["p", "p"] and [o["_slot"] for o in players] == [12, 16]
+    close = next(o for o in objs if o["kind"] == "close_player")
+    assert "_slot" not in close
