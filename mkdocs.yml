@@ -11,6 +11,9 @@ nav:
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
   - Game logs (rcg) and real games: rcg.md
+  - Physics against real games: physics.md
+  - Hearing: hear.md
+  - Say messages: say_messages.md
   - Learning where to look: view.md
   - Benchmarks: benchmarks.md
   - Testing and mutation score: testing.md

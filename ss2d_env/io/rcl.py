@@ -9,7 +9,8 @@ parenthesised groups; a ``say`` message is a double-quoted string that may hold 
 names the file and line; ``tolerant=True`` counts bad lines in ``stats`` and goes on.
 
 A command stamped ``T,0`` acts on the state of rcg frame ``T`` and shapes frame ``T+1``; a say
-sent in cycle ``T`` is heard in cycle ``T+1``.
+sent at ``T,S`` is heard at the next step: cycle ``T+1`` in play, ``T,S+1`` during a stoppage
+(measured on real heard files: ``ss2d_env.realgames.check_hear``).
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ from ss2d_env.core.hear import (
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
 from ss2d_env.io.rcl import RclCommand, read_rcl
 
-from .game_dir import parse_observer, rcg_path
+from .game_dir import parse_observer, rcg_path, rcl_path
 
 __all__ = ["HeardMessage", "read_heard", "heard_paths", "rcl_path", "check_hear", "format_check_hear", "KINDS"]
 
@@ -75,15 +75,6 @@ def heard_paths(game_dir: str | Path) -> dict[str, Path]:
     game_dir = Path(game_dir)
     prefix, suffix = "heard_", ".txt.gz"
     return {p.name[len(prefix):-len(suffix)]: p for p in sorted(game_dir.glob(f"{prefix}*{suffix}"))}
-
-
-def rcl_path(game_dir: str | Path) -> Path:
-    """The text log of ``game_dir``; ``FileNotFoundError`` naming the folder if there is none."""
-    game_dir = Path(game_dir)
-    for name in ("raw/game.rcl.gz", "raw/game.rcl", "game.rcl.gz", "game.rcl"):
-        if (game_dir / name).exists():
-            return game_dir / name
-    raise FileNotFoundError(f"no text log (raw/game.rcl[.gz]) in {game_dir}")
 
 
 def _quoted(body: str) -> tuple[str, str]:

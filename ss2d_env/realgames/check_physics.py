@@ -40,7 +40,7 @@ from ..core.field import BALL, N_OBJECTS, Field
 from ..core.params import ServerParams
 from ..io.rcg import PLAYER_FIELDS, read_rcg
 from ..io.rcl import RclCommand, read_rcl
-from .game_dir import rcg_path
+from .game_dir import rcg_path, rcl_path
 
 __all__ = ["check_physics", "format_check_physics", "one_step", "OneStep", "PlayerModel", "project_model",
            "log_model", "noise_bound", "kick_noise_bound", "ZeroNoise", "rcl_path", "MODELS", "TACKLE", "MOVE",
@@ -258,15 +258,6 @@ def one_step(params: ServerParams, model: PlayerModel, pos, vel, body, neck, sta
     f.step(accel, zero)
     return OneStep(pos=f.pos.copy(), vel=f.vel.copy(), body=body, neck=neck, stamina=stamina, vprime=vprime,
                    collided=f.collided.copy())
-
-
-def rcl_path(game_dir: str | Path) -> Path:
-    """The text log of ``game_dir`` (``raw/game.rcl[.gz]``); ``FileNotFoundError`` naming the folder."""
-    game_dir = Path(game_dir)
-    for name in ("raw/game.rcl.gz", "raw/game.rcl", "game.rcl.gz", "game.rcl"):
-        if (game_dir / name).exists():
-            return game_dir / name
-    raise FileNotFoundError(f"no text log (raw/game.rcl[.gz]) in {game_dir}")
 
 
 def _numbers(cmd: RclCommand) -> list[float]:

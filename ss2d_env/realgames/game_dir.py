@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ss2d_env.core.constants import object_index
 
-__all__ = ["rcg_path", "see_paths", "observer_files", "parse_observer", "load_see_csv", "load_belief_csv",
+__all__ = ["rcg_path", "rcl_path", "see_paths", "observer_files", "parse_observer", "load_see_csv", "load_belief_csv",
            "check_frames", "SEE_COLUMNS", "BELIEF_COLUMNS"]
 
 SEE_COLUMNS = ("frame", "obj", "team", "target_side", "target_unum", "dist", "dir", "dist_chg", "dir_chg",
@@ -48,6 +48,15 @@ def rcg_path(game_dir: str | Path) -> Path:
 def _kind_paths(game_dir: Path, kind: str) -> dict[str, Path]:
     prefix, suffix = f"{kind}_", ".csv.gz"
     return {p.name[len(prefix):-len(suffix)]: p for p in sorted(game_dir.glob(f"{prefix}*{suffix}"))}
+
+
+def rcl_path(game_dir: str | Path) -> Path:
+    """The text log of ``game_dir`` (``raw/game.rcl[.gz]``); ``FileNotFoundError`` naming the folder."""
+    game_dir = Path(game_dir)
+    for name in ("raw/game.rcl.gz", "raw/game.rcl", "game.rcl.gz", "game.rcl"):
+        if (game_dir / name).exists():
+            return game_dir / name
+    raise FileNotFoundError(f"no text log (raw/game.rcl[.gz]) in {game_dir}")
 
 
 def see_paths(game_dir: str | Path) -> dict[str, Path]:
