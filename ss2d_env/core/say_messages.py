@@ -159,7 +159,10 @@ class Dribble:
 
 @dataclass(frozen=True)
 class BallGoalie:
-    """``G``: the ball (0.1 m, velocity on 63 levels) and the opponent goalie (as ``g``, x from 36.5)."""
+    """``G``: the ball (0.1 m) and the opponent goalie (as ``g`` but x in [36.5, 52.4]).
+
+    The velocity has 63 levels and no zero: a still ball is heard as (0.048, 0.048) m/cycle.
+    """
 
     ball_pos: Pos
     ball_vel: Pos
