@@ -216,3 +216,79 @@ def test_player_type_from_mapping():
     assert player_type_from_mapping({"id": 1}, ServerParams(player_decay=0.3)).player_decay == 0.3
     with pytest.raises(ValueError, match=r"^player_type: unknown names \['foo'\]$"):
         player_type_from_mapping({"id": 1, "foo": 2})
+
+
+@pytest.mark.parametrize("change", [
+    dict(kickable_margin_delta_min=-0.7, kickable_margin_delta_max=-0.7, kick_rand_delta_factor=0.0),  # margin 0
+    dict(effort_min_delta_factor=-0.03),  # effort_min 0.6 - 20 * 0.03 = 0
+    dict(stamina_inc_max_delta_factor=-900.0),  # first-leg stamina_inc 45 - 45 = 0
+    dict(dash_power_rate_delta_min=-0.006, dash_power_rate_delta_max=-0.006, player_size_delta_factor=0.0),  # 0
+    dict(dash_power_rate_delta_min=0.003, dash_power_rate_delta_max=0.003),  # size 0.3 - 0.3 = 0
+    dict(new_stamina_inc_max_delta_factor=45000.0),  # second-leg stamina_inc 45 - 45 = 0
+    dict(player_decay_delta_min=-0.4, player_decay_delta_max=-0.4, inertia_moment_delta_factor=0.0,
+         new_dash_power_rate_delta_min=0.003, new_dash_power_rate_delta_max=0.003),  # decay 0 (real 0.828)
+])
+def test_a_zero_where_the_rule_wants_positive_falls_back(change):
+    t = generate_player_types(None, PlayerParams(**(FIXED | change)), seed=0)[1]
+    assert t == dataclasses.replace(default_player_type(), id=1)
+
+
+@pytest.mark.parametrize("change, want", [
+    (dict(stamina_inc_max_delta_factor=-890.0), {}),  # first-leg stamina_inc 0.5 > 0 (replaced by 51 later)
+    (dict(new_stamina_inc_max_delta_factor=44500.0), dict(stamina_inc_max=0.5)),  # 45 - 44.5
+    (dict(player_speed_max_delta_min=-0.1, player_speed_max_delta_max=-0.1), dict(player_speed_max=0.95)),
+    # real speed 0.92 equal to speed max (1.05 - 0.13): inside by rcssserver's EPS
+    (dict(player_speed_max_delta_min=-0.13, player_speed_max_delta_max=-0.13), dict(player_speed_max=0.92)),
+])
+def test_small_positive_values_are_accepted(change, want):
+    t = generate_player_types(None, PlayerParams(**(FIXED | change)), seed=0)[1]
+    _check(t, FIXED_TYPE | want, 1)
+
+
+def test_real_speed_equal_to_player_speed_max_min_is_accepted():
+    # player_speed_max_min 0.92 = the fixed type's real speed: inside (min - EPS, max + EPS)
+    t = generate_player_types({"player_speed_max_min": 0.92}, PlayerParams(**FIXED), seed=0)[1]
+    _check(t, FIXED_TYPE, 1)
+
+
+def test_fallback_type_is_the_default_of_the_given_server():
+    server = {"player_decay": 0.45, "unum_far_length": 12.0}
+    change = dict(kickable_margin_delta_min=-0.8, kickable_margin_delta_max=-0.8)
+    t = generate_player_types(server, PlayerParams(**(FIXED | change)), seed=0)[2]
+    assert t == dataclasses.replace(default_player_type(server), id=2)
+    assert t.player_decay == 0.45 and t.unum_far_length == 12.0
+
+
+@pytest.mark.parametrize("ranges", [
+    dict(player_speed_max_delta_min=-1.2, player_speed_max_delta_max=0.3),  # speed_max <= 0 or below real
+    dict(player_decay_delta_min=-0.5, player_decay_delta_max=0.1),  # decay <= 0, inertia < 0
+    dict(dash_power_rate_delta_min=-0.008, dash_power_rate_delta_max=0.002),  # first-leg dash rate <= 0
+    dict(new_dash_power_rate_delta_min=-0.007, new_dash_power_rate_delta_max=0.0008),  # dash rate <= 0, slow
+    dict(kickable_margin_delta_min=-0.9, kickable_margin_delta_max=0.1),  # margin <= 0, kick_rand < 0
+    dict(extra_stamina_delta_min=-20.0, extra_stamina_delta_max=50.0),  # extra stamina < 0
+])
+def test_a_failed_draw_is_redrawn_not_given_up(ranges):
+    # ranges straddling a rule's edge: some trials fail, and the rule redraws the type until one
+    # passes (1000 trials), so every type is a drawn one (stretch drawn from (1.0, 1.3], never the
+    # default's exact 1.0) and keeps the rules
+    pp = PlayerParams(catchable_area_l_stretch_min=1.0, catchable_area_l_stretch_max=1.3, **ranges)
+    for t in generate_player_types(None, pp, seed=4)[1:]:
+        assert t.catchable_area_l_stretch != 1.0
+        assert t.player_speed_max > 0 and t.player_decay > 0 and t.inertia_moment >= 0
+        assert t.dash_power_rate > 0 and t.kickable_margin > 0 and t.kick_rand >= 0 and t.extra_stamina >= 0
+        assert 0.75 - 1e-10 < t.real_speed_max() < t.player_speed_max + 1e-10
+
+
+def test_non_degenerate_speed_dash_and_kick_power_ranges_are_drawn():
+    pp = PlayerParams(player_speed_max_delta_min=0.0, player_speed_max_delta_max=0.2,
+                      stamina_inc_max_delta_factor=-10.0, dash_power_rate_delta_min=-0.001,
+                      dash_power_rate_delta_max=0.001, player_size_delta_factor=-100.0,
+                      kick_power_rate_delta_min=-0.002, kick_power_rate_delta_max=0.002,
+                      foul_detect_probability_delta_factor=50.0)
+    types = generate_player_types(None, pp, seed=9)[1:]
+    assert len({t.player_speed_max for t in types}) == 17
+    assert len({t.player_size for t in types}) == 17
+    for t in types:
+        assert 1.05 <= t.player_speed_max <= 1.25 and 0.2 <= t.player_size <= 0.4
+        assert t.kick_power_rate - 0.027 == pytest.approx((t.foul_detect_probability - 0.5) / 50.0, abs=1e-12)
+        assert 0.025 <= t.kick_power_rate <= 0.029
