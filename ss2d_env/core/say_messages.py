@@ -4,7 +4,7 @@ Reimplemented from librcsc's ``rcsc/player/say_message_builder.cpp`` (encoding) 
 ``rcsc/common/say_message_parser.cpp`` (decoding) — LGPL, read and not copied. helios-base and
 Cyrus2DBase register the same parsers. A say text (at most ``say_msg_size`` = 10 characters of
 :data:`~ss2d_env.core.audio_codec.CHARSET`) is a sequence of **items**, each a header character
-followed by a fixed number of characters: ``"PajQs9"`` is a one-player item ``Pajq`` then a
+followed by a fixed number of characters: ``"PajQs9"`` is a one-player item ``PajQ`` then a
 stamina item ``s9``. :func:`decode_say` reads them one after another as librcsc's
 ``AudioSensor::parseTeammateMessage`` does.
 
