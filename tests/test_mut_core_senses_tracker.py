@@ -75,6 +75,7 @@ def test_unquantize_near_zero_starts_at_zero():
     hi = math.exp(-2.950001)
     mid, half = unquantize_distance(np.array([0.0, 0.05]), 0.1)
     assert mid[0] == pytest.approx(hi / 2, rel=1e-9) and half[0] == pytest.approx(hi / 2, rel=1e-9)
+    assert mid[0] - half[0] == 0.0  # the interval starts at 0 exactly
     assert mid[1] > mid[0]
     # landmark step: seen 10.0 -> [exp(2.295), exp(2.3149999)]
     mid, half = unquantize_distance(10.0, 0.01)
@@ -318,3 +319,23 @@ def test_sightings_without_optional_fields(path):
     assert t.seen[0, 3] and t.body_count[0, 3] == COUNT_MAX and t.vel_count[0, 3] == 0
     assert t.vel[0, 3] == pytest.approx([0.0, 0.0])
     assert t.seen[0, 12] and not t.seen[0, 5]
+
+
+@pytest.mark.parametrize("association", ["sequential", "global"])
+def test_gate_and_known_use_pos_count_not_seen_pos_count(path, association):
+    # a heard update sets pos_count = 1 while seen_pos_count keeps growing (ESTIMATION_NOTES):
+    # the gate is pos_count's, 1.155 * 1 + 3 = 4.155 m; 5 m away is outside
+    t = tracker(association=association)
+    t.pos[0, 13] = (30.0016 - 5.0, 0.0)
+    t.counts[0, 0, 13] = 1
+    t.counts[1, 0, 13] = 50  # seen 50 cycles ago: that gate would be 60 m
+    a = blank()
+    see(a, 13, 30.0, 0, ident=False)
+    t.update(batch(a), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1))
+    assert not t.seen[0, 13] and t.seen[0, 12]
+    t = tracker()
+    t.counts[0, 0, 4] = 3  # known by pos_count alone
+    assert t.known()[0, 4] and t.known()[0].sum() == 1
+    t = tracker()
+    t.counts[1, 0, 4] = 3
+    assert not t.known().any()
