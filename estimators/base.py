@@ -25,6 +25,15 @@ class Observation:
 
     ``pos`` (23, 2) [m] and ``vel`` (23, 2) [m/cycle] are the last seen values (NaN where never
     seen), ``body`` (23,) [rad]; counts are cycles since the information was refreshed.
+
+    Hearing (optional; None where the caller feeds none): ``heard_pos`` (23, 2) [m] global, a
+    position heard from a teammate's say this cycle, NaN where nothing was heard; ``heard_vel``
+    (23, 2) [m/cycle] global, NaN where the message had no velocity (only ball items carry one);
+    ``heard_count`` (23,) cycles since the object was last heard of, capped at COUNT_MAX;
+    ``heard_from`` (23,) object index (1..22) of the speaker of this cycle's heard position, -1
+    where none; ``heard_pass``: the heard ball came with a pass. The tracker's counts
+    (``pos_count`` ...) do not include hearing: estimators apply their own hear rules
+    (``estimators.helios``: librcsc's).
     """
 
     cycle: int
@@ -41,6 +50,11 @@ class Observation:
     view_width: int = 1  # 0 narrow, 1 normal, 2 wide (in force for that see)
     face: float = 0.0  # observer head direction (body + neck) [rad], global
     dist_error: np.ndarray | None = None  # (23,) half-width of the last distance interval [m]
+    heard_pos: np.ndarray | None = None  # (23, 2) [m] heard this cycle, NaN elsewhere
+    heard_vel: np.ndarray | None = None  # (23, 2) [m/cycle] heard this cycle, NaN elsewhere
+    heard_count: np.ndarray | None = None  # (23,) [cycles] since last heard, capped at COUNT_MAX
+    heard_from: np.ndarray | None = None  # (23,) speaker object index of this cycle's heard position, -1 none
+    heard_pass: bool = False  # this cycle's heard ball came in a pass message (librcsc's pass rule)
 
     @property
     def self_pos(self) -> np.ndarray:
@@ -49,17 +63,18 @@ class Observation:
 
     @classmethod
     def from_arrays(cls, cycle: int, observer: int, pos, vel, body, counts, seen, ident, *, saw=False,
-                    view_width=1, face=0.0, dist_error=None) -> Observation:
+                    view_width=1, face=0.0, dist_error=None, heard=None) -> Observation:
         """From tracker rows (``counts`` = (4, 23): pos, seen_pos, vel, body counts).
 
-        Never-seen slots (pos_count = COUNT_MAX) get NaN positions and velocities.
+        Never-seen slots (pos_count = COUNT_MAX) get NaN positions and velocities. ``heard`` is
+        ``(heard_pos, heard_vel, heard_count, heard_from, heard_pass)`` (see the class docstring) or None.
         """
         known = counts[0] < COUNT_MAX
         pos = np.where(known[:, None], pos, np.nan)
         vel = np.where((counts[2] < COUNT_MAX)[:, None], vel, np.nan)
         return cls(cycle, observer, pos, vel, np.asarray(body, float), counts[0].copy(), counts[2].copy(),
                    counts[3].copy(), np.asarray(seen, bool), np.asarray(ident, bool), bool(saw), int(view_width),
-                   float(face), dist_error)
+                   float(face), dist_error, *(heard if heard is not None else (None,) * 4 + (False,)))
 
     @classmethod
     def from_match(cls, match, agent: int) -> Observation:
