@@ -275,7 +275,8 @@ def _rcg_compare_beliefs(args) -> int:
     from .study.accuracy import format_summary
 
     s = compare_beliefs(args.game_dir, args.observers, args.estimators, args.out,
-                        checkpoint_dir=args.checkpoint_dir, score_frames=args.score_frames)
+                        checkpoint_dir=args.checkpoint_dir, score_frames=args.score_frames,
+                        hear=None if args.hear == "auto" else args.hear)
     print(format_summary(s))
     print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
     return 0
@@ -502,6 +503,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder (summary.json, summary.md)")
     p.add_argument("--score-frames", type=_frames, default=None, metavar="FIRST:STOP",
                    help="score only these frames (e.g. the second half; default: all)")
+    p.add_argument("--hear", choices=("auto", "recorded", "off"), default="auto",
+                   help="feed the observer's recorded heard_<side>_<unum>.txt.gz (auto: where there is one)")
     p = _command(rsub, "replay", "a game log's true states through the sensor, tracker and estimators",
                  _rcg_replay)
     p.add_argument("game", help="GAME.rcg or .rcg.gz")
