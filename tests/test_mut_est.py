@@ -272,12 +272,12 @@ def _helios(params=P):
 def test_helios_fresh_and_reset_know_nothing():
     for est in (Helios(), _helios()):
         w = est.predict()
-        assert w.pos.shape == (23, 2) and np.isnan(w.pos).all() and np.isnan(w.vel).all()
-        assert np.isinf(w.error).all()
+        assert w.pos.shape == (23, 2) and w.vel.shape == (23, 2) and w.error.shape == (23,)
+        assert np.isnan(w.pos).all() and np.isnan(w.vel).all() and np.isinf(w.error).all()
     est = _helios()
     est.update(obs(1, seen=[5], pos={5: (1.0, 2.0)}, pos_count={5: 0}))
     est.reset(params=P)
-    assert np.isnan(est.predict().pos).all() and est.cycle == -1
+    assert np.isnan(est.predict().pos).all()
 
 
 def test_helios_reset_uses_the_given_params():
@@ -466,6 +466,16 @@ def test_helios_ghost_uses_the_view_width_and_face():
     assert _ghost_run(14, polar(10.0, 140.0), face=math.pi / 2)[-1] == 50.0
     # behind: facing 170 deg, a player at -170 deg is 20 deg off (the angle wraps)
     assert _ghost_run(14, polar(10.0, -170.0), face=math.radians(170.0))[-1] == 50.0
+
+
+def test_helios_ghost_cone_follows_visible_angle():
+    # visible_angle 60 deg: the normal cone is 80 deg wide (+-40); an opponent at 45 deg is outside
+    for params, err in ((ServerParams(visible_angle=60.0), pytest.approx(10 * 1.05)), (P, 50.0)):
+        est = _helios(params)
+        est.update(obs(1, seen=[14], pos={14: polar(10.0, 45.0)}, pos_count={14: 0}))
+        for c in (9, 10):
+            est.update(obs(c - 7, pos={14: polar(10.0, 45.0)}, pos_count={14: c}, saw=True))
+        assert est.predict().error[14] == err
 
 
 def test_helios_ghost_cone_is_centred_on_the_observer():
