@@ -514,7 +514,7 @@ def _kalman(**kw):
 @pytest.mark.parametrize("field", ["player_accel_sigma", "ball_accel_sigma", "gate_sigma"])
 def test_kalman_rejects_non_positive_sigmas(field):
     for bad in (0.0, -1.0):
-        with pytest.raises(ValueError, match="sigmas must be > 0"):
+        with pytest.raises(ValueError, match="^Kalman: sigmas must be > 0$"):
             Kalman(**{field: bad})
     est = Kalman(**{field: 1e-9})
     assert getattr(est, field) == 1e-9
@@ -630,6 +630,24 @@ def test_kalman_first_sighting_with_velocity():
     est.update(obs(1, seen=[5], pos={5: (10.0, 0.0)}, vel={5: (0.5, -0.1)}, pos_count={5: 0}, vel_count={5: 1},
                    dist_error={5: 0.3}))
     assert est.x[5].tolist() == [10.0, 0.0, 0.0, 0.0]  # a stale velocity is not measured
+
+
+def test_kalman_velocity_with_a_missing_component_is_not_measured():
+    est = _kalman()
+    o = obs(1, seen=[5], pos={5: (10.0, 0.0)}, pos_count={5: 0}, vel_count={5: 0}, dist_error={5: 0.3})
+    o.vel[5] = (np.nan, 0.3)
+    est.update(o)
+    assert est.x[5].tolist() == [10.0, 0.0, 0.0, 0.0]
+    assert est.P[5, 2, 2] == 1.0
+
+
+def test_kalman_ball_prediction_in_both_axes():
+    est = _kalman()
+    est.update(obs(1, seen=[0], pos={0: (5.0, 2.0)}, vel={0: (1.0, 0.5)}, pos_count={0: 0}, vel_count={0: 0}))
+    est.update(obs(2, pos={0: (5.0, 2.0)}, pos_count={0: 1}))
+    w = est.predict()
+    np.testing.assert_allclose(w.pos[0], (6.0, 2.5), rtol=1e-12)
+    np.testing.assert_allclose(w.vel[0], (0.94, 0.47), rtol=1e-12)
 
 
 def test_kalman_position_and_velocity_update_by_hand():
