@@ -269,15 +269,19 @@ def test_stats_types_and_nonfinite_counts():
 
 
 def test_grid_min_n_and_nonfinite_by_hand():
-    a = {"pos_count": np.array([0, 0, 0, 7, 7, 11]), "distance": np.array([5.0, 5.0, 15.0, 45.0, 40.0, 0.0])}
-    e = np.array([1.0, 3.0, 5.0, 2.0, np.inf, 6.0])
-    sel = np.ones(6, bool)
+    a = {"pos_count": np.array([0, 0, 0, 7, 7, 11, 0]),
+         "distance": np.array([5.0, 5.0, 15.0, 45.0, 40.0, 0.0, 10.0])}
+    e = np.array([1.0, 3.0, 5.0, 2.0, np.inf, 6.0, 7.0])
+    sel = np.ones(7, bool)
     g = accuracy._grid(a, sel, e, 1)
     assert g.shape == (8, 4)
-    assert g[0, 0] == 2.0 and g[0, 1] == 5.0 and np.isnan(g[6, 3]) and g[7, 0] == 6.0  # inf: not averaged
+    # 10.0 m is in 10-20 (not 0-10); 40.0 m in >40, where its inf error blanks the cell
+    assert g[0, 0] == 2.0 and g[0, 1] == 6.0 and np.isnan(g[6, 3]) and g[7, 0] == 6.0
     assert np.isnan(g).sum() == 32 - 3
+    g = accuracy._grid(a, sel, e, 3)
+    assert np.isnan(g[0, 0]) and np.isnan(g[0, 1])
     g = accuracy._grid(a, sel, e, 2)
-    assert g[0, 0] == 2.0 and np.isnan(g[0, 1]) and np.isnan(g[7, 0])
+    assert g[0, 0] == 2.0 and g[0, 1] == 6.0 and np.isnan(g[7, 0])
     sel[0] = False
     g = accuracy._grid(a, sel, e, 1)
     assert g[0, 0] == 3.0
@@ -369,6 +373,7 @@ def test_benchmark_tables_files_and_maps_by_hand(data, tmp_path, fake_replay, cl
     im = panels[0].images[0]
     assert im.cmap.name == "viridis" and tuple(im.cmap.get_bad()) == (0.0, 0.0, 0.0, 1.0) and im.origin == "lower"
     assert panels[1].get_shared_y_axes().joined(panels[0], panels[1])
+    assert panels[0].get_aspect() == "auto" and type(fig.get_layout_engine()).__name__ == "ConstrainedLayoutEngine"
     assert panels[0].get_ylabel() == "pos_count" and panels[1].get_xlabel() == "distance [m]"
     assert {(t.get_ha(), t.get_va()) for t in panels[0].texts} == {("center", "center")}
     assert [ax.get_ylabel() for ax in fig.axes if not ax.get_title()] == ["mean error [m]"]  # the colorbar
