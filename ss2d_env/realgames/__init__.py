@@ -5,7 +5,8 @@
 true states through our sensor against what its players saw), ``check_hear`` (the say/hear rules
 against what its players heard), ``check_physics`` (one-step replay: the rcl's commands on the
 rcg's states against the server's noise bound), ``says`` (librcsc say messages decoded),
-``compare_beliefs`` (estimators against the real librcsc belief), ``replay`` (a game log through
-sensor, tracker and estimators). May import ``core``, ``io``, ``estimators`` and ``study``;
-never ``envs`` or ``view``.
+``heard_feed`` (a heard file as decoded objects per frame), ``compare_beliefs`` (estimators
+against the real librcsc belief, hearing what the observer heard), ``replay`` (a game log
+through sensor, tracker and estimators). May import ``core``, ``io``, ``estimators`` and
+``study``; never ``envs`` or ``view``.
 """
