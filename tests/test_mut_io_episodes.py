@@ -331,9 +331,9 @@ def test_replay_refuses_observers_outside_1_to_22(episode, bad):
         replay_observations(episode, bad)
 
 
-def _live_slots(config, seed, observers):
+def _live_slots(config, seed, observers, match_class=Match):
     """The live match's tracker rows of ``observers`` per cycle (the reference for the replay)."""
-    live = Match(config, seed=seed)
+    live = match_class(config, seed=seed)
     rows = np.asarray(observers) - 1
     keys = ("pos", "vel", "body", "counts", "seen", "ident", "dist_error")
 
@@ -363,3 +363,36 @@ def test_replay_of_a_subset_equals_the_live_trackers(overrides):
         assert rep[k].shape == v.shape, k
         np.testing.assert_array_equal(rep[k], v, err_msg=k)
     assert rep["seen"][1:].any()  # the check is not vacuous: players were seen
+
+
+class _Focusing(Match):
+    """A match whose players all ask for the focus point (7 m, -15 deg) from cycle 3 on."""
+
+    def step(self, *a, **k):
+        focus = np.full((23, 2), np.nan)
+        if self.cycle >= 2:
+            focus[1:] = [7.0, -15.0]
+        super().step(focus=focus)
+
+
+def test_replay_uses_the_recorded_focus_distance_and_direction(monkeypatch):
+    config = MatchConfig(max_cycles=12)
+    monkeypatch.setattr(ep_mod, "Match", _Focusing)
+    e = record_game(config, seed=8)
+    monkeypatch.undo()
+    assert (e.arrays["focus"][-1, 1:, 0] == 7.0).all()
+    assert np.allclose(e.arrays["focus"][-1, 1:, 1], np.deg2rad(-15.0))
+    observers = [3, 14]
+    rep = replay_observations(e, observers)
+    for k, v in _live_slots(config, 8, observers, _Focusing).items():
+        np.testing.assert_array_equal(rep[k], v, err_msg=k)
+
+
+def test_replay_of_an_episode_without_the_sensor_keys_uses_the_defaults():
+    """An older episode (or one made from an rcg log) may lack these keys: quantize, no landmarks."""
+    config = MatchConfig(max_cycles=12)
+    e = record_game(config, seed=9)
+    meta = {k: v for k, v in e.meta.items() if k not in ("landmarks", "self_localization", "sensor_mode")}
+    rep = replay_observations(Episode(e.arrays, meta), [4, 17])
+    for k, v in _live_slots(config, 9, [4, 17]).items():
+        np.testing.assert_array_equal(rep[k], v, err_msg=k)
