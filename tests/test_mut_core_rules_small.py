@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from ss2d_env.core.constants import N_OBJECTS, N_PLAYERS, object_index, player_index, side_of
+from ss2d_env.core.constants import N_OBJECTS, N_PLAYERS, object_index, player_index, player_name, side_of
 from ss2d_env.core.sense_body import COMMAND_COUNTERS, format_sense_body, sense_body
 
 
@@ -65,6 +65,17 @@ def test_player_index_rejects_out_of_range_indices(name):
 def test_player_index_rejects_bad_names(name):
     with pytest.raises(ValueError, match=r"player must look like l_9, right_5 or an index 1\.\.22, got"):
         player_index(name)
+
+
+@pytest.mark.parametrize("index, name", [(1, "l_1"), (9, "l_9"), (11, "l_11"), (12, "r_1"), (16, "r_5"),
+                                         (22, "r_11")])
+def test_player_name_known_values_and_round_trip(index, name):
+    assert player_name(index) == name and player_index(name) == index
+
+
+def test_player_name_rejects_the_ball():
+    with pytest.raises(ValueError, match=r"player object index must be 1\.\.22, got 0"):
+        player_name(0)
 
 
 # ---------------------------------------------------------------- sense_body
