@@ -180,6 +180,7 @@ def test_observations_take_the_kth_replay_column():
     assert o.cycle == 2 and o.observer == 9 and o.saw is True and o.view_width == 2 and o.face == 0.75
     assert o.pos_count[5] == 2 and o.pos_count[9] == 0 and o.pos[9].tolist() == [0.0, 0.0]
     assert (o.dist_error == 0.7).all()
+    assert o.ident.dtype == bool and not o.ident[5] and got[0][1].ident[5]
     assert got[1][1].saw is False and got[1][1].view_width == 1
 
 
@@ -210,6 +211,7 @@ def test_evaluate_episode_rows_by_hand(monkeypatch):
             else:  # observer 9 sees only the ball and left_5 ...
                 r["counts"][:, 0, k, 1:] = COUNT_MAX
                 r["counts"][:, 0, k, 5] = np.arange(4)
+                r["counts"][0, 0, k, 0] = COUNT_MAX  # the ball only from cycle 1 on
                 r["counts"][:, 0, k, 9] = 0  # ... and itself (never a scored row)
         r["counts"][:, 1:] = 77  # other count rows are not pos_count
         r["pos"][:] = 0.0  # believed at the origin
@@ -219,28 +221,30 @@ def test_evaluate_episode_rows_by_hand(monkeypatch):
     a, n = A(), Nan()
     rows = evaluate_episode(ep, {"a": a, "n": n}, [3, 9], game=4)
     out = rows.arrays()
-    # rows at cycles 0, 1, 3 for the ball (15 m from the observer) and left_5 (5 m)
-    assert out["target"].tolist() == [0, 5, 0, 5, 0, 5]
-    assert out["observer"].tolist() == [9] * 6 and out["game"].tolist() == [4] * 6
-    assert out["pos_count"].tolist() == [0, 0, 1, 1, 3, 3]
-    assert out["distance"].tolist() == [15.0, 5.0] * 3
+    # rows at cycle 0 for left_5 (5 m from the observer), at cycles 1 and 3 also for the ball (15 m)
+    assert out["target"].tolist() == [5, 0, 5, 0, 5]
+    assert out["observer"].tolist() == [9] * 5 and out["game"].tolist() == [4] * 5
+    assert out["pos_count"].tolist() == [0, 1, 1, 3, 3]
+    assert out["distance"].tolist() == [5.0] + [15.0, 5.0] * 2
     # "a" believes (1, 0): errors hypot(1, 15) to the ball at (0, -15) and hypot(1, 5) to (0, 5)
-    np.testing.assert_allclose(out["errors"]["a"], [math.hypot(1, 15), math.hypot(1, 5)] * 3, rtol=1e-12)
-    np.testing.assert_allclose(out["errors"]["n"], [15.0, 5.0] * 3, rtol=1e-12)  # centre-spot guesses
-    assert rows.missing == {"a": 0, "n": 6}
+    np.testing.assert_allclose(out["errors"]["a"], [math.hypot(1, 5)] + [math.hypot(1, 15), math.hypot(1, 5)] * 2,
+                               rtol=1e-12)
+    np.testing.assert_allclose(out["errors"]["n"], [5.0] + [15.0, 5.0] * 2, rtol=1e-12)  # centre-spot guesses
+    assert rows.missing == {"a": 0, "n": 5}
     assert rows.steps == 8 and rows.seconds["a"] > 0 and rows.seconds["n"] > 0
     # fresh per observer: reset with the game's params, then one update per cycle (scored or not)
     assert a.calls == ([("reset", "PARAMS")] + [("update", t, 3) for t in range(4)]
                        + [("reset", "PARAMS")] + [("update", t, 9) for t in range(4)])
     # a second game appends to the same rows
     again = evaluate_episode(ep, {"a": A(), "n": Nan()}, [9], rows, game=5)
-    assert again is rows and rows.missing == {"a": 0, "n": 12} and rows.steps == 12
-    assert rows.arrays()["game"].tolist() == [4] * 6 + [5] * 6
+    assert again is rows and rows.missing == {"a": 0, "n": 10} and rows.steps == 12
+    assert rows.arrays()["game"].tolist() == [4] * 5 + [5] * 5
 
 
 def test_evaluate_episode_times_update_and_predict(fake_replay, clock):
     rows = evaluate_episode(_ep_ns(), {"a": A(), "b": B()}, [9])
     assert rows.seconds == {"a": 4.0, "b": 4.0} and rows.steps == 4
+    assert set(rows.arrays()["game"].tolist()) == {0}  # the default game index
 
 
 # ================================================================ accuracy: tables
