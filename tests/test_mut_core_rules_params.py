@@ -33,6 +33,12 @@ def test_parse_number_keeps_the_written_kind(raw, want, kind):
     assert got == want and type(got) is kind
 
 
+@pytest.mark.parametrize("raw", ["3X", "X3", "fast", ""])
+def test_parse_number_rejects_words_and_stray_letters(raw):
+    with pytest.raises(ValueError, match=r"^f:1: x: expected a number, got "):
+        _parse_number(raw, "f:1: x")
+
+
 def test_parse_number_error_names_the_place():
     with pytest.raises(ValueError, match=r"^f\.conf:4: ball_decay: expected a number, got 'fast'$"):
         _parse_number("fast", "f.conf:4: ball_decay")
@@ -125,40 +131,51 @@ def test_coerce_config_instance_none_mapping_and_other():
         coerce_config(ServerParams, 3)
 
 
-@register_config_type
-@dataclass(frozen=True, kw_only=True)
-class _Inner:
-    x: int = 1
+def _classes():
+    """Config classes built inside the test (module-level code runs before a mutant is switched on)."""
 
+    @dataclass(frozen=True, kw_only=True)
+    class _Inner:
+        x: int = 1
 
-@dataclass(frozen=True, kw_only=True)
-class _Outer:
-    params: ServerParams|None = None  # noqa: E227 - the "|" split of a string annotation without spaces
-    inner: _Inner = field(default_factory=_Inner)
-    names: tuple = ("a", "b")
-    count: object = 1
+    assert register_config_type(_Inner) is _Inner
 
+    @dataclass(frozen=True, kw_only=True)
+    class _Outer:
+        params: ServerParams | None = None
+        inner: _Inner = field(default_factory=_Inner)
+        names: tuple = ("a", "b")
+        count: object = 1
 
-# real (non-string) annotations: what a module without ``from __future__ import annotations`` gives
-_Real = dataclasses.make_dataclass("_Real", [("params", ServerParams, field(default_factory=ServerParams)),
-                                             ("extra", dict, field(default_factory=dict))],
-                                   kw_only=True, frozen=True)
+    # annotations as given (not strings): what a module without ``from __future__ import annotations``
+    # gives; and a string annotation written without spaces around "|"
+    real = dataclasses.make_dataclass("_Real", [("params", ServerParams, field(default_factory=ServerParams)),
+                                                ("extra", dict, field(default_factory=dict)),
+                                                ("count", int, field(default=1)),
+                                                ("tight", "ServerParams|None", field(default=None))],
+                                      kw_only=True, frozen=True)
+    return _Inner, _Outer, real
 
 
 def test_coerce_config_nested_mappings_by_string_annotation():
-    o = coerce_config(_Outer, {"params": {"ball_decay": 0.5}, "inner": {"x": 2}, "names": ["c", "d"]})
+    inner, outer, _ = _classes()
+    o = coerce_config(outer, {"params": {"ball_decay": 0.5}, "inner": {"x": 2}, "names": ["c", "d"]})
     assert isinstance(o.params, ServerParams) and o.params.ball_decay == 0.5
-    assert o.inner == _Inner(x=2)
+    assert o.inner == inner(x=2)
     assert o.names == ("c", "d")
     # a list for a field whose default is not a tuple stays a list; a string stays a string
-    o = coerce_config(_Outer, {"count": [1, 2], "names": "xy"})
+    o = coerce_config(outer, {"count": [1, 2], "names": "xy"})
     assert o.count == [1, 2] and o.names == "xy"
 
 
 def test_coerce_config_nested_mappings_by_real_annotation():
-    r = coerce_config(_Real, {"params": {"ball_decay": 0.5}, "extra": {"a": 1}})
+    _, _, real = _classes()
+    r = coerce_config(real, {"params": {"ball_decay": 0.5}, "extra": {"a": 1}, "tight": {"ball_rand": 0.2}})
     assert isinstance(r.params, ServerParams) and r.params.ball_decay == 0.5
-    assert r.extra == {"a": 1}  # a Mapping for a non-dataclass field is kept as given
+    assert isinstance(r.tight, ServerParams) and r.tight.ball_rand == 0.2
+    # a Mapping for a non-dataclass field is kept as given
+    assert r.extra == {"a": 1}
+    assert coerce_config(real, {"count": {"a": 1}}).count == {"a": 1}
 
 
 # ---------------------------------------------------------------- the server_param table
@@ -170,3 +187,24 @@ def test_rcssserver_server_param_overrides_bools_and_ignores_foreign_names():
     t = rcssserver_server_param(ServerParams(ball_rand=0.07))
     assert t["ball_rand"] == 0.07 and t["max_dash_power"] == 100 and "max_focus_dist" not in t
     assert rcssserver_server_param()["ball_rand"] == 0.05
+
+
+def test_server_conf_with_a_non_ascii_comment_reads_under_the_c_locale(tmp_path):
+    # the file is UTF-8 whatever the locale: under LC_ALL=C (ASCII default encoding) it still reads
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import ss2d_env
+
+    path = tmp_path / "s.conf"
+    path.write_bytes("# côté gauche\nserver::ball_decay = 0.9\n".encode())
+    env = dict(os.environ, LC_ALL="C", LANG="C", PYTHONCOERCECLOCALE="0", PYTHONUTF8="0",
+               PYTHONPATH=str(Path(ss2d_env.__file__).resolve().parent.parent))
+    code = "import sys; from ss2d_env.core.params import ServerParams; " \
+           "print(ServerParams.from_server_conf(sys.argv[1]).ball_decay)"
+    out = subprocess.run([sys.executable, "-c", code, str(path)], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr[-500:]
+    assert out.stdout.strip() == "0.9"
