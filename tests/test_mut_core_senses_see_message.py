@@ -293,3 +293,51 @@ def test_tokens_mode_slots_of_team_less_players(path):
     assert [o["name"] for o in players] == ["p", "p"] and [o["_slot"] for o in players] == [12, 16]
     close = next(o for o in objs if o["kind"] == "close_player")
     assert "_slot" not in close
+
+
+def _numbers(o):
+    return {k: v for k, v in o.items() if k in ("dist", "dir", "dist_chg", "dir_chg", "body_dir", "head_dir")}
+
+
+def test_parsed_values_are_python_numbers_and_tokens_stay_doubles(path):
+    pos = world()
+    pos[1] = (-51.0, 0.5)  # near its own goal: (G), (F) and (B) in view too
+    pos[0] = (-52.0, 1.5)
+    pos[2] = (-51.0, 2.5)
+    pos[13] = (-45.0, 3.0)
+    b = run(pos=pos)
+    objs = message_objects(b, 0)
+    kinds = {o["kind"] for o in objs}
+    assert {"close_goal", "close_ball", "close_player", "player", "line", "flag"} <= kinds
+    for o in objs:  # a reader's numbers: int where the text is an integer, else float; never numpy
+        for k, v in _numbers(o).items():
+            assert type(v) in (int, float), (o["name"], k, type(v))
+            assert (type(v) is int) == (fmt_num(v) == str(int(v))), (o["name"], k, v)
+    for o in message_objects(b, 0, tokens=True):  # tokens mode: the doubles, unconverted
+        for k, v in _numbers(o).items():
+            assert isinstance(v, float), (o["name"], k, type(v))
+    ball = next(o for o in message_objects(run(), 0, tokens=True) if o["kind"] == "ball")
+    assert ball["_slot"] == 0
+
+
+def test_params_reach_the_cone_and_the_lines(path):
+    pos = world()
+    pos[0] = (10.0 * math.cos(math.radians(50.0)), 10.0 * math.sin(math.radians(50.0)))  # the ball at 50 deg
+    assert run(pos=pos).ball.kind[0, 0] == SEEN  # normal cone: +-60 deg
+    assert run(ServerParams(visible_angle=60.0), pos=pos).ball.kind[0, 0] == 0  # +-40 deg
+    b = run(ServerParams(pitch_length=100.0))
+    assert b.lines.seen[0].tolist() == [False, True, False, False]
+    assert b.lines.dist[0, 1] == pytest.approx(49.9)  # 50 m: e^3.91 = 49.899
+
+
+def test_focus_of_one_metre_is_used():
+    # d = 104.07 (ln / 0.1 = 46.45 -> e^4.6 = 99.48), f = 105.07 behind (46.55 -> e^4.7 = 109.95):
+    # plain 99.5, with the focus 104.07 - (-4.88 + 4.58) / 2 = 104.2
+    pos = world()
+    pos[1] = (-52.0, 0.0)
+    pos[0] = (52.07, 0.0)
+    assert run(pos=pos).ball.dist[0, 0] == pytest.approx(qd(104.07))
+    assert qd(104.07) == pytest.approx(99.5)
+    b = run(pos=pos, focus_dist=np.array([1.0]), focus_dir=np.array([math.pi]))
+    assert _qfocus(104.07, 105.07) == pytest.approx(104.2)
+    assert b.ball.dist[0, 0] == pytest.approx(_qfocus(104.07, 105.07))

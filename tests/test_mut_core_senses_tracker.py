@@ -89,8 +89,8 @@ def test_bad_association_and_unknown_observer():
         tracker(association="nearest")
     t = tracker((1, 5))
     assert t.rows(np.array([5, 1])).tolist() == [1, 0]
-    with pytest.raises(ValueError, match=r"\[3\]"):
-        t.rows(np.array([3]))
+    with pytest.raises(ValueError, match=r"observers: \[3\]$"):
+        t.rows(np.array([1, 3]))  # only the untracked one is named
 
 
 def test_initial_state_tick_and_cap():
