@@ -114,6 +114,9 @@ def test_fixed_ranges_take_the_observation_lengths_of_the_server():
     dict(kickable_margin_delta_min=-0.8, kickable_margin_delta_max=-0.8),  # margin -0.1
     dict(kickable_margin_delta_min=-0.05, kickable_margin_delta_max=-0.05, kick_rand_delta_factor=3.0),  # -0.05
     dict(extra_stamina_delta_min=-60.0, extra_stamina_delta_max=-60.0),  # extra -10
+    # extra -10 alone (effort_max 1.24, effort_min 0.84, real 100 * 0.004 * 1.24 / 0.5 = 0.992 in range)
+    dict(extra_stamina_delta_min=-60.0, extra_stamina_delta_max=-60.0, new_dash_power_rate_delta_min=-0.002,
+         new_dash_power_rate_delta_max=-0.002),
     dict(effort_max_delta_factor=-0.1),  # effort_max 1 - 2
     dict(effort_min_delta_factor=-0.05),  # effort_min 0.6 - 1
     dict(new_dash_power_rate_delta_min=0.0008, new_dash_power_rate_delta_max=0.0008),  # real 1.2512 > 1.1
@@ -265,7 +268,7 @@ def test_fallback_type_is_the_default_of_the_given_server():
     dict(dash_power_rate_delta_min=-0.008, dash_power_rate_delta_max=0.002),  # first-leg dash rate <= 0
     dict(new_dash_power_rate_delta_min=-0.007, new_dash_power_rate_delta_max=0.0008),  # dash rate <= 0, slow
     dict(kickable_margin_delta_min=-0.9, kickable_margin_delta_max=0.1),  # margin <= 0, kick_rand < 0
-    dict(extra_stamina_delta_min=-20.0, extra_stamina_delta_max=50.0),  # extra stamina < 0
+    dict(extra_stamina_delta_min=-70.0, extra_stamina_delta_max=10.0),  # extra stamina 50 + d < 0
 ])
 def test_a_failed_draw_is_redrawn_not_given_up(ranges):
     # ranges straddling a rule's edge: some trials fail, and the rule redraws the type until one
