@@ -94,6 +94,13 @@ def test_from_arrays_defaults():
     o = Observation.from_arrays(0, 1, np.zeros((23, 2)), np.zeros((23, 2)), np.zeros(23), counts,
                                 np.zeros(23, bool), np.zeros(23, bool))
     assert o.saw is False and o.view_width == 1 and o.face == 0.0 and o.dist_error is None
+    assert o.heard_pos is None and o.heard_vel is None and o.heard_count is None and o.heard_from is None
+    assert o.heard_pass is False
+    hp, hv, hc, hf = np.ones((23, 2)), np.zeros((23, 2)), np.full(23, 3), np.full(23, -1)
+    o = Observation.from_arrays(0, 1, np.zeros((23, 2)), np.zeros((23, 2)), np.zeros(23), counts,
+                                np.zeros(23, bool), np.zeros(23, bool), heard=(hp, hv, hc, hf, True))
+    assert o.heard_pos is hp and o.heard_vel is hv and o.heard_count is hc and o.heard_from is hf
+    assert o.heard_pass is True
 
 
 def test_from_match_reads_the_agents_row():
