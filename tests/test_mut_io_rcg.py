@@ -8,15 +8,19 @@ digits, integers in full), worked out by hand for each line below.
 
 from __future__ import annotations
 
+import dataclasses
 import gzip
 import math
 
 import numpy as np
 import pytest
 
+import ss2d_env
+from ss2d_env.core.match import MatchConfig
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.referee import PLAY_MODES
 from ss2d_env.io import rcg
+from ss2d_env.io.episodes import record_game
 from ss2d_env.io.rcg import COUNT_FIELDS, PLAYER_FIELDS, RcgError, RcgFrame, RcgHeader, read_rcg, write_rcg
 
 C0 = "(c 0 0 0 0 0 0 0 0 0 0 0 0)"
@@ -521,10 +525,13 @@ class _Ep:
         a["pos"][:, 0] = [5.0, -6.0]
         a["vel"][:, 0] = [0.5, 0.25]
         a["body"][2:, 3] = 3 * math.pi / 2  # player l3 turns to 270 deg = -90 deg, at cycle 2
-        a["neck"][3:, 4] = math.radians(45)  # l4 turns its neck at cycle 3
+        a["vel"][:, 1:, 1] = -0.5
+        a["neck"][2:, 4] = math.radians(20)  # l4 turns its neck at cycles 2 and 3
+        a["neck"][3:, 4] = math.radians(45)
         a["view_width"][2:, 12] = 2  # r1 goes wide at cycle 2
         a["view_width"][3:, 12] = 0  # then narrow at 3
-        a["focus"][3:, 22] = [10.0, math.radians(-20)]  # r11 focuses at cycle 3
+        a["focus"][2:, 22] = [5.0, 0.0]  # r11 changes its focus at cycles 2 and 3
+        a["focus"][3:, 22] = [10.0, math.radians(-20)]
         self.meta = meta or {}
 
 
@@ -546,11 +553,23 @@ def test_episode_frames_by_hand():
     assert last.players[:, f["type"]].tolist() == list(range(22))
     assert last.players[:, f["state"]].tolist() == [9] + [1] * 10 + [9] + [1] * 10
     assert last.players[0, 10:14].tolist() == [8000.0, 1.0, 1.0, 130600.0]
-    assert last.counts[2, c["turn"]] == 1 and last.counts[3, c["turn_neck"]] == 1
+    assert last.players[:, f["vx"]].tolist() == [0.0] * 22 and last.players[:, f["vy"]].tolist() == [-0.5] * 22
+    assert last.players.dtype == np.float64 and np.issubdtype(last.counts.dtype, np.integer)
+    assert last.counts[2, c["turn"]] == 1 and last.counts[3, c["turn_neck"]] == 2  # counters add up
     assert last.counts[11, c["change_view"]] == 2 and frames[1].counts[11, c["change_view"]] == 1
-    assert last.counts[21, c["change_focus"]] == 1 and frames[1].counts[21, c["change_focus"]] == 0
-    assert last.counts.sum() == 5 and frames[0].counts.sum() == 0
+    assert last.counts[21, c["change_focus"]] == 2 and frames[1].counts[21, c["change_focus"]] == 1
+    assert last.counts.sum() == 7 and frames[0].counts.sum() == 0
     assert frames[0].counts is not frames[1].counts  # each frame keeps its own counters
+
+
+def test_episode_frames_of_an_object_without_meta():
+    class Bare:
+        """Only the arrays of an episode."""
+
+        arrays = _Ep().arrays
+
+    frames = list(rcg.episode_frames(Bare()))
+    assert len(frames) == 3 and (frames[0].players[:, 14] == 0).all()
 
 
 def test_episode_frames_types_default_to_zero():
@@ -563,10 +582,14 @@ def test_rcg_episodes_splits_halves_and_parts(tmp_path):
     lines = ['(server_param (half_time 300))', "(player_param (pt_max 2))", "(team 0 HL HR 0 0)",
              "(playmode 0 play_on)"]
     p2 = "((l 2) 4 0x1 -1 2 0.5 0.25 90 -45 (v h 60) (fp 3 10) (s 8000 1 1 130600))"
+    p3 = "((l 3) 0 0x1 -1 2 0.5 0.25 90 -45 (v h 120) (s 8000 1 1 130600))"
     for cyc in range(2998, 3004):  # the second half starts after cycle half_time * 10 = 3000
         if cyc == 3002:
-            lines += ["(playmode 3002 foul_charge_l)", "(team 3002 HL HR 1 2)"]
-        lines.append(_show(cyc, L1, p2, ball=f"{cyc - 2997} 0 0.1 0"))
+            lines.append("(playmode 3002 foul_charge_l)")
+        if cyc == 3003:
+            lines.append("(team 3003 HL HR 1 2)")
+        lines.append(_show(cyc, L1, p2.replace(" 4 0x1", " 5 0x1") if cyc == 2999 else p2, p3,
+                           ball=f"{cyc - 2997} 0 0.1 0"))
     path = _log(tmp_path, *lines)
     eps = rcg.rcg_episodes(path, seed=5, halves=True)
     assert [e.meta["frames"] for e in eps] == [[0, 3], [3, 6]]
@@ -577,22 +600,86 @@ def test_rcg_episodes_splits_halves_and_parts(tmp_path):
     assert a["pos"][0, 2].tolist() == [-1, 2] and a["vel"][0, 2].tolist() == [0.5, 0.25]
     assert a["body"][0, 2] == pytest.approx(math.pi / 2) and a["neck"][0, 2] == pytest.approx(-math.pi / 4)
     assert a["view_width"][0, 1] == 2 and a["view_width"][0, 2] == 0 and a["view_width"][0, 3] == 1
+    assert a["view_width"][0, 4] == 1  # absent player: normal
     assert a["focus"][0, 2].tolist() == pytest.approx([3, math.radians(10)])
     assert not a["saw"][:, 0].any()
     # the see counters start at 0 in each piece: narrow every cycle, normal every 2nd, wide every 3rd
     assert a["saw"][:, 2].tolist() == [True] * 3 and a["saw"][:, 1].tolist() == [False, False, True]
-    assert a["saw"][:, 3].tolist() == [False, True, False]
+    assert a["saw"][:, 3].tolist() == [False, True, False] and a["saw"][:, 4].tolist() == [False, True, False]
     assert eps[0].arrays["saw"][:, 1].tolist() == [False, False, True]
     assert [PLAY_MODES[m] for m in a["play_mode"]] == ["play_on", "other", "other"]
-    assert a["score"].tolist() == [[0, 0], [1, 2], [1, 2]]
+    assert a["score"].tolist() == [[0, 0], [0, 0], [1, 2]]
     m = eps[1].meta
     assert m["final_score"] == [1, 2] and m["team_names"] == ["HL", "HR"] and m["teams"] == ["rcg", "rcg"]
     assert m["sensor_mode"] == "quantize" and m["source"] == str(path) and m["version"] == 1
     assert m["rcg_server_param"] == {"half_time": 300.0} and m["rcg_player_param"] == {"pt_max": 2.0}
     assert m["player_types"] == [] and m["params"]["half_time"] == 300 and m["seed"] == 5
-    assert eps[0].meta["player_type_ids"][:2] == [0, 4]
+    assert eps[0].meta["player_type_ids"] == [0, 4] + [0] * 20  # the first frame's; absent players 0
+    assert eps[0].meta["final_score"] == [0, 0] and m["package_version"] == ss2d_env.__version__
+    simulated = record_game(MatchConfig(max_cycles=2), seed=0).arrays  # the same array kinds as a simulated game
+    assert {k: v.dtype for k, v in a.items()} == {k: v.dtype for k, v in simulated.items()}
+    assert [e.meta["frames"] for e in rcg.rcg_episodes(path, halves=True, parts=3)] == [[i, i + 1] for i in range(6)]
+    one = rcg.rcg_episodes(path)
+    assert one[0].meta["seed"] == 0 and one[0].meta["sensor_seed"] == 0 and one[0].meta["frames"] == [0, 6]
     parts = rcg.rcg_episodes(path, parts=3)
     assert [e.meta["frames"] for e in parts] == [[0, 2], [2, 4], [4, 6]]
-    assert len(rcg.rcg_episodes(path)) == 1
     with pytest.raises(RcgError, match="no shows"):
         rcg.rcg_episodes(_log(tmp_path, "(playmode 0 play_on)", name="empty.rcg"))
+
+
+def test_rcg_episodes_half_time_defaults_to_300_s(tmp_path):
+    lines = ["(playmode 0 play_on)"] + [_show(c) for c in (2999, 3000, 3001, 3005)]
+    eps = rcg.rcg_episodes(_log(tmp_path, *lines), halves=True)
+    assert [e.meta["frames"] for e in eps] == [[0, 2], [2, 4]]  # after cycle 3000 (not 3010)
+
+
+@pytest.mark.xfail(strict=True, raises=IndexError,
+                   reason="bug: halves=True on a log that ends in the first half makes an empty second piece and "
+                          "rcg_episodes fails on part[-1] (ss2d_env/io/rcg.py:716, :750) with a bare IndexError")
+def test_rcg_episodes_halves_of_a_first_half_log(tmp_path):
+    eps = rcg.rcg_episodes(_log(tmp_path, "(playmode 0 play_on)", _show(1), _show(2)), halves=True)
+    assert [e.meta["frames"] for e in eps] == [[0, 2]]
+
+
+def test_msg_result_stamp_is_the_first_word():
+    h = RcgHeader(version=6)
+    rcg._msg(h, '(msg 6000 1 "(result 202401311200 A_1-vs-B_2 (extra) words)")')
+    assert h.result == "202401311200"
+
+
+def _episode_file(tmp_path, **meta_changes):
+    from ss2d_env.io.episodes import write_episode
+
+    e = record_game(MatchConfig(max_cycles=3), seed=1)
+    meta = {**e.meta, **meta_changes}
+    meta = {k: v for k, v in meta.items() if v is not _DROP}
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, type(e)(e.arrays, meta))
+    return path
+
+
+_DROP = object()
+
+
+@pytest.mark.parametrize("changes, teams, seed", [
+    ({"team_names": ["Us", "Them"], "seed": 3}, ("Us", "Them"), 3),
+    ({"team_names": _DROP, "seed": _DROP}, ("TeamA", "TeamB"), 0),
+    ({"team_names": ["A", "B", "C"], "seed": None}, ("TeamA", "TeamB"), 0),
+    ({"team_names": [], "seed": 0}, ("TeamA", "TeamB"), 0),
+])
+def test_write_episode_rcg_teams_and_seed_from_the_meta(tmp_path, changes, teams, seed):
+    path = _episode_file(tmp_path, **changes)
+    out = tmp_path / "out.rcg"
+    assert rcg.write_episode_rcg(path, out) == 3
+    header, frames = read_rcg(out)
+    assert header.teams == teams and header.player_param["random_seed"] == seed
+    assert [f.cycle for f in frames] == [1, 2, 3]
+
+
+def test_write_episode_rcg_params_override_the_logged_server_param(tmp_path):
+    params = dataclasses.asdict(ServerParams(visible_distance=4.5))
+    path = _episode_file(tmp_path, params=params,
+                         rcg_server_param={"visible_distance": 9.0, "coach_port": 7001.0})
+    rcg.write_episode_rcg(path, tmp_path / "out.rcg")
+    header, _ = read_rcg(tmp_path / "out.rcg")
+    assert header.server_param["visible_distance"] == 4.5 and header.server_param["coach_port"] == 7001.0
