@@ -441,3 +441,25 @@ if given is not None:
         if kind == SEEN:
             assert s.dist_chg[0, 0] == pytest.approx(dchg, abs=1e-9)
             assert s.dir_chg[0, 0] == pytest.approx(wchg, abs=1e-9)
+
+
+def test_direction_exactly_behind_is_plus_or_minus_180_as_the_server_wraps():
+    # atan2(+0, -2) = pi: a stays pi (normalize_angle wraps only a > pi) -> token 180
+    s = see_objects(observers((0.0, 0.0), 0.0, 0.0, 1.0), WorldArrays(np.array([[-2.0, 0.0]])), PLAYER,
+                    np.random.default_rng(0))
+    assert s.kind[0, 0] == CLOSE and s.dir[0, 0] == 180.0
+    # object ahead of a body turned by pi: 0 - pi = -pi stays -pi (only a < -pi wraps) -> -180
+    s = see_objects(observers((0.0, 0.0), math.pi, 0.0, 1.0), WorldArrays(np.array([[2.0, 0.0]])), PLAYER,
+                    np.random.default_rng(0))
+    assert s.kind[0, 0] == CLOSE and s.dir[0, 0] == -180.0
+
+
+def test_arrays_keep_the_fields_that_are_set():
+    s = see_objects(observers((0.0, 0.0), 0.0, 0.0, 1.0), WorldArrays(np.array([[5.0, 0.0]]), np.zeros((1, 2)),
+                                                                     np.array([0.5]), np.array([0.2])),
+                    PLAYER._replace(team_far=(20.0, 40.0)), np.random.default_rng(0))
+    a = s.arrays()
+    assert a.head_dir is s.head_dir and a.body_dir is s.body_dir and a.team is s.team
+    assert a.head_dir[0, 0] == round(math.degrees(0.7)) and a.body_dir[0, 0] == round(math.degrees(0.5))
+    s.team = None
+    assert s.arrays().team.dtype == np.bool_
