@@ -612,6 +612,22 @@ def test_kalman_first_sighting_covariance_along_and_across_the_ray():
     assert est.predict().error[5] == pytest.approx(math.sqrt(sr2 + st2), rel=1e-12)
 
 
+def test_kalman_ray_starts_at_the_observer():
+    est = _kalman()
+    # observer at (20, 0), left_5 at (20, 10): 10 m along +y from the observer
+    est.update(obs(1, seen=[5], pos={5: (20.0, 10.0)}, pos_count={5: 0}, dist_error={5: 0.3}, me_pos=(20.0, 0.0)))
+    np.testing.assert_allclose(est.P[5, :2, :2], [[_s_t(10.0) ** 2, 0], [0, 0.03]], rtol=1e-12, atol=1e-15)
+
+
+def test_kalman_seen_with_half_a_position_is_ignored():
+    est = _kalman()
+    for xy in ((np.nan, 3.0), (3.0, np.nan)):
+        o = obs(1, seen=[5], pos_count={5: 0})
+        o.pos[5] = xy
+        est.update(o)
+        assert np.isnan(est.predict().pos[5]).all() and not est.known[5]
+
+
 def test_kalman_distance_error_defaults_to_5_percent():
     est = _kalman()
     est.update(obs(1, seen=[5], pos={5: (20.0, 0.0)}, pos_count={5: 0}))  # dist_error None
@@ -684,9 +700,9 @@ def test_kalman_position_and_velocity_update_by_hand():
 
 def test_kalman_gate_at_four_sigma():
     # after a sighting at (10, 0) with a 0.3 m half-width: S_xx = 0.03 + 1 + 0.35^2 / 4 + 0.03 = 1.090625,
-    # so 4 sigma = 4.177 m: a jump of 4.0 m is corrected, 4.4 m re-initialises
+    # so 4 sigma = 4.177 m: a jump of 4.1 m is corrected, 4.4 m re-initialises
     sxx = 0.03 + 1 + 0.35 ** 2 / 4 + 0.03
-    for dx, reinit in ((4.0, False), (4.4, True)):
+    for dx, reinit in ((4.1, False), (4.4, True)):
         est = _kalman()
         est.update(obs(1, seen=[5], pos={5: (10.0, 0.0)}, pos_count={5: 0}, dist_error={5: 0.3}))
         est.update(obs(2, seen=[5], pos={5: (10.0 + dx, 0.0)}, pos_count={5: 0}, dist_error={5: 0.3}))
