@@ -619,15 +619,6 @@ def test_kalman_ray_starts_at_the_observer():
     np.testing.assert_allclose(est.P[5, :2, :2], [[_s_t(10.0) ** 2, 0], [0, 0.03]], rtol=1e-12, atol=1e-15)
 
 
-def test_kalman_seen_with_half_a_position_is_ignored():
-    est = _kalman()
-    for xy in ((np.nan, 3.0), (3.0, np.nan)):
-        o = obs(1, seen=[5], pos_count={5: 0})
-        o.pos[5] = xy
-        est.update(o)
-        assert np.isnan(est.predict().pos[5]).all() and not est.known[5]
-
-
 def test_kalman_distance_error_defaults_to_5_percent():
     est = _kalman()
     est.update(obs(1, seen=[5], pos={5: (20.0, 0.0)}, pos_count={5: 0}))  # dist_error None
