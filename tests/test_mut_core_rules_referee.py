@@ -220,3 +220,40 @@ def test_restart_resets_the_mode_clock():
     r.mode_cycles = 57
     r.restart("goal_kick_r", 1)
     assert (r.play_mode, r.restart_side, r.mode_cycles) == ("goal_kick_r", 1, 0)
+
+
+def test_clear_opponents_near_the_left_corner_for_the_right_side():
+    r = Referee(P)
+    r.restart("corner_kick_r", 1)
+    pos, _ = _state(ball=(-51.5, 33.0))
+    pos[1:] = (0.0, 0.0)
+    pos[1] = (-51.5, 33.0)  # on the ball: pushed along +x
+    pos[2] = (-52.0, 33.0)  # 0.5 m on the -x side: -51.5 - 9.15 = -60.65, clipped to -54
+    pos[3] = (-51.5, 33.5)  # 0.5 m on the +y side: 33 + 9.15 = 42.15, clipped to 37
+    pos[4] = (-51.2, 32.6)  # 0.5 m away along (0.6, -0.8): to the ball + 9.15 * (0.6, -0.8)
+    pos[12] = (-51.0, 32.0)  # a player of the kicking side: stays
+    before = pos.copy()
+    r.clear_opponents(pos)
+    np.testing.assert_array_equal(pos[0], before[0])  # the ball never moves
+    np.testing.assert_allclose(pos[1], (-51.5 + 9.15, 33.0), atol=1e-12)
+    np.testing.assert_allclose(pos[2], (-54.0, 33.0), atol=1e-12)
+    np.testing.assert_allclose(pos[3], (-51.5, 37.0), atol=1e-12)
+    np.testing.assert_allclose(pos[4], (-51.5 + 9.15 * 0.6, 33.0 - 9.15 * 0.8), atol=1e-9)
+    np.testing.assert_array_equal(pos[5:], before[5:])
+
+
+def test_kick_in_spot_is_clipped_at_the_left_end_too():
+    r = _playing(last_touch=0)
+    pos, vel = _state(ball=(-52.55, 34.5))
+    assert r.judge(pos, vel) == "kick_in_r"
+    np.testing.assert_allclose(pos[0], (-52.5, 34.0))
+
+
+def test_goals_add_up():
+    r = _playing()
+    for _ in range(2):
+        r.restart("play_on", None)
+        r.play_mode = "play_on"
+        pos, vel = _state(ball=(EDGE_X + 0.01, 0.0))
+        assert r.judge(pos, vel) == "goal_l"
+    assert r.score == [2, 0] and len(r.goal_events) == 2
