@@ -633,6 +633,12 @@ def test_rcg_episodes_half_time_defaults_to_300_s(tmp_path):
     assert [e.meta["frames"] for e in eps] == [[0, 2], [2, 4]]  # after cycle 3000 (not 3010)
 
 
+def test_rcg_episodes_halves_at_the_logged_half_time(tmp_path):
+    lines = ["(server_param (half_time 200))", "(playmode 0 play_on)"] + [_show(c) for c in (1999, 2000, 2001, 2003)]
+    eps = rcg.rcg_episodes(_log(tmp_path, *lines), halves=True)
+    assert [e.meta["frames"] for e in eps] == [[0, 2], [2, 4]]  # after cycle 200 * 10 = 2000
+
+
 @pytest.mark.xfail(strict=True, raises=IndexError,
                    reason="bug: halves=True on a log that ends in the first half makes an empty second piece and "
                           "rcg_episodes fails on part[-1] (ss2d_env/io/rcg.py:716, :750) with a bare IndexError")
