@@ -181,6 +181,9 @@ def test_observations_take_the_kth_replay_column():
     assert o.pos_count[5] == 2 and o.pos_count[9] == 0 and o.pos[9].tolist() == [0.0, 0.0]
     assert (o.dist_error == 0.7).all()
     assert o.ident.dtype == bool and not o.ident[5] and got[0][1].ident[5]
+    # without k: the first column (observer 9 of a [9, 3] replay)
+    first = list(observations(ep, 9, _replay(ep, [9, 3])))[2][1]
+    assert first.pos_count[9] == 0 and first.pos_count[3] == 2
     assert got[1][1].saw is False and got[1][1].view_width == 1
 
 
