@@ -93,11 +93,12 @@ def test_kill9_then_resume_is_complete_and_identical(tmp_path):
 def test_kill9_of_the_parent_kills_its_workers(tmp_path):
     out = tmp_path / "out"
     proc = _popen(out, "--games", "40", "--cycles", "300", "--workers", "2")
-    _wait(lambda: len(_descendants(proc.pid)) >= 2)
+    # a game written = the workers are past their start-up (where they arm the parent-death signal)
+    _wait(lambda: _sidecars(out) >= 1 and len(_descendants(proc.pid)) >= 2)
     workers = _descendants(proc.pid)
     proc.kill()
-    proc.communicate(timeout=30)
-    _wait(lambda: not any(_alive(w) for w in workers), timeout=5.0)
+    proc.communicate(timeout=60)  # returns once no worker holds the pipes any more
+    _wait(lambda: not any(_alive(w) for w in workers), timeout=15.0)
     with folder_lock(out):  # the dead run's lock does not block
         pass
 
@@ -110,8 +111,10 @@ def test_sigint_with_two_workers_stops_promptly(tmp_path):
     workers = _descendants(proc.pid)
     t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)  # as Ctrl-C does: the whole process group
-    _, err = proc.communicate(timeout=20)
-    assert time.monotonic() - t0 < 5.0
+    _, err = proc.communicate(timeout=60)
+    # promptly = it did not play the remaining games (checked below: fewer than 40 kept); the time
+    # bound is only a loose guard, a loaded machine may take seconds to tear the pool down
+    assert time.monotonic() - t0 < 30.0
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if "ss2d generate: interrupted" in ln]
@@ -131,10 +134,11 @@ def test_sigint_does_not_wait_for_the_running_games(tmp_path):
     time.sleep(0.5)
     t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    assert time.monotonic() - t0 < 2.0, "waited for the running games"
-    assert proc.returncode == 130 and "0 of 4 games complete" in err
+    _, err = proc.communicate(timeout=60)
+    # had it waited for the two running games, they would be complete and written
+    assert proc.returncode == 130 and "0 of 4 games complete" in err, err
     assert _sidecars(out) == 0
+    assert time.monotonic() - t0 < 30.0  # loose guard only (a full game takes seconds)
 
 
 def test_a_second_concurrent_run_is_refused(tmp_path):

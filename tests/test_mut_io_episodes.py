@@ -301,9 +301,6 @@ def test_check_episode_refuses_members_that_are_not_npy(tmp_path, episode):
         check_episode(path)
 
 
-@pytest.mark.xfail(strict=True, raises=AttributeError,
-                   reason="bug: np.load hands back a non-npy member as bytes, read_episode then fails on .shape "
-                          "(ss2d_env/io/episodes.py:209) with AttributeError instead of a ValueError naming the file")
 def test_read_episode_refuses_members_that_are_not_npy(tmp_path, episode):
     path = _not_npy_members(tmp_path, episode)
     with pytest.raises(ValueError, match=r"game_00000.npz: corrupt or truncated episode \("):

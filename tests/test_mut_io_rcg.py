@@ -639,9 +639,6 @@ def test_rcg_episodes_halves_at_the_logged_half_time(tmp_path):
     assert [e.meta["frames"] for e in eps] == [[0, 2], [2, 4]]  # after cycle 200 * 10 = 2000
 
 
-@pytest.mark.xfail(strict=True, raises=IndexError,
-                   reason="bug: halves=True on a log that ends in the first half makes an empty second piece and "
-                          "rcg_episodes fails on part[-1] (ss2d_env/io/rcg.py:716, :750) with a bare IndexError")
 def test_rcg_episodes_halves_of_a_first_half_log(tmp_path):
     eps = rcg.rcg_episodes(_log(tmp_path, "(playmode 0 play_on)", _show(1), _show(2)), halves=True)
     assert [e.meta["frames"] for e in eps] == [[0, 2]]

@@ -107,7 +107,8 @@ def test_round_trips_within_each_quantisation(bp, bv, u, pp, body, gp, players):
     # librcsc encodes G's velocity on +-ball_speed_max*ball_decay and decodes it on +-ball_speed_max
     # and its goalie x index stops at 159: x <= 36.5 + 15.9 = 52.4
     assert _close(g.ball_pos, bp, 0.05) and _close(g.goalie_pos, (min(gp[0], 52.4), gp[1]), 0.05)
-    assert _close(g.ball_vel, tuple(v / 0.94 for v in bv), 3.0 / 63 + 1e-6)
+    # the velocity index stops at 62 of 0..63: the top half-bin decodes to 62 * 6/63 - 3
+    assert _close(g.ball_vel, tuple(min(v / 0.94, 3.0 - 6.0 / 63) for v in bv), 3.0 / 63 + 1e-6)
     s, t = decode_say(encode_say([Self(3, pp, body, 4000.0), Teammate(u % 11 + 1, pp, body)]), sender=3)
     (o,) = decode_say(encode_say([Opponent(u % 11 + 1, pp, body)]))
     # S's body index stops at 59 (174 deg): librcsc does not wrap (174, 180] to -180

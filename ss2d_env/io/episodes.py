@@ -205,6 +205,10 @@ def read_episode(path: str | os.PathLike[str]) -> Episode:
             arrays = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError, KeyError) as exc:
         raise ValueError(f"{path}: corrupt or truncated episode ({exc})") from None
+    # np.load hands back a member that is not npy data as raw bytes
+    odd = [k for k, v in arrays.items() if not isinstance(v, np.ndarray)]
+    if odd:
+        raise ValueError(f"{path}: corrupt or truncated episode (member {odd[0]!r} is not npy data)")
     _check_hash(path, meta, data)
     _check_shapes(path, meta, {k: v.shape for k, v in arrays.items()})
     for name in _FINITE:

@@ -717,9 +717,13 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
     if parts > 1:
         cuts = sorted({int(round(a + (b - a) * i / parts)) for a, b in zip(cuts[:-1], cuts[1:])
                        for i in range(parts + 1)})
-    width_of = {60.0: 0, 120.0: 1, 180.0: 2}
+    from ..core.sensor import VIEW_CONE_DEG
+
+    width_of = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged cone width [deg] -> 0/1/2
     out = []
     for a, b in zip(cuts[:-1], cuts[1:]):
+        if b <= a:  # e.g. the second half of a log that ends in the first
+            continue
         part = frames[a:b]
         n = len(part)
         arr = {"pos": np.zeros((n, 23, 2)), "vel": np.zeros((n, 23, 2)), "body": np.zeros((n, 23)),
