@@ -84,7 +84,7 @@ def advance_see_counter(counter: np.ndarray, view_width: np.ndarray) -> np.ndarr
 
 
 def wrap_rad(a):
-    """Normalise angle(s) to (-pi, pi] (rcssserver's normalize_angle, one wrap)."""
+    """Normalise angle(s) to [-pi, pi] (-pi is kept, as the server does) (rcssserver's normalize_angle, one wrap)."""
     a = np.asarray(a, dtype=np.float64)
     a = np.where(a > _PI, a - _TWO_PI, a)
     return np.where(a < -_PI, a + _TWO_PI, a)
