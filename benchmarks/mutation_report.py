@@ -64,7 +64,7 @@ MODULES = {
     # estimators
     "base": ("estimators/base.py", _EST + ["tests/test_layout.py"]),
     "last_seen": ("estimators/last_seen.py", _EST),
-    "helios": ("estimators/helios.py", _EST),
+    "helios": ("estimators/helios.py", _EST + ["tests/test_hearing_beliefs.py"]),
     "kalman": ("estimators/kalman.py", _EST),
     # io
     "atomic": ("ss2d_env/io/atomic.py", _IO),
