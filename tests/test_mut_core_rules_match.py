@@ -108,7 +108,7 @@ def test_max_cycles_ends_the_match_in_time_over():
         assert not m.done
         m.step()
     assert m.done and m.cycle == 3 and m.referee.play_mode == "time_over"
-    with pytest.raises(RuntimeError, match="the match is over; call reset"):
+    with pytest.raises(RuntimeError, match=r"^the match is over; call reset\(\)$"):
         m.step()
 
 
@@ -290,3 +290,40 @@ def test_self_localization_estimates_the_observers_positions():
     assert ok[1:].sum() >= 15 and not ok[0]
     err = np.hypot(*(m.self_estimate[ok] - m.field.pos[ok]).T)
     assert err.max() < 1.5
+
+
+# ---------------------------------------------------------------- set plays with the scripted teams
+def _kicks(m):
+    return m.command_counts[:, 0]  # sense_body counter "kick" per object
+
+
+def test_kick_off_is_taken_by_the_nearest_forward_after_the_wait():
+    from ss2d_env.core.referee import SET_PLAY_WAIT
+
+    m = Match(MatchConfig(max_cycles=120), seed=5)
+    wait = SET_PLAY_WAIT["kick_off"]
+    for _ in range(wait):  # decided with mode_cycles 0..wait-1: nobody may kick yet
+        m.step()
+    assert not _kicks(m).any() and m.referee.play_mode == "kick_off_l"
+    while m.referee.play_mode == "kick_off_l":
+        m.step()
+    assert _kicks(m)[10] == 1 and _kicks(m).sum() == 1  # left_10, next to the ball, and only it
+
+
+def test_free_kick_after_a_catch_is_taken_by_the_goalie():
+    from ss2d_env.core.referee import SET_PLAY_WAIT
+
+    m = Match(MatchConfig(max_cycles=120), seed=5)
+    m.field.place(1, -45.0, 0.0)
+    m.referee.goalie_catch(0, m.field.pos, m.field.vel, 1)  # ball 0.7 m ahead of left_1
+    m.referee.clear_opponents(m.field.pos)
+    wait = SET_PLAY_WAIT["free_kick"]
+    for _ in range(wait):
+        m.step()
+    assert not _kicks(m).any() and m.referee.play_mode == "free_kick_l"
+    for _ in range(10):
+        m.step()
+        if m.referee.play_mode != "free_kick_l":
+            break
+    assert m.referee.play_mode == "play_on"
+    assert _kicks(m)[1] == 1 and _kicks(m).sum() == 1
