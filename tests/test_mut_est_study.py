@@ -73,6 +73,13 @@ class D(Shift):
     DX = 3.0
 
 
+class Inf(Shift):
+    """A broken estimator: infinite positions."""
+
+    def predict(self):
+        return WorldEstimate(np.full((23, 2), np.inf), np.zeros((23, 2)), np.zeros(23))
+
+
 class Nan(Shift):
     """Knows nothing: NaN everywhere."""
 
@@ -80,7 +87,7 @@ class Nan(Shift):
         return WorldEstimate(np.full((23, 2), np.nan), np.zeros((23, 2)), np.full(23, np.inf))
 
 
-NAME = {k: f"{__name__}:{k}" for k in ("A", "B", "C", "D", "Nan")}
+NAME = {k: f"{__name__}:{k}" for k in ("A", "B", "C", "D", "Nan", "Inf")}
 
 
 def _replay(episode, observers):
@@ -369,7 +376,7 @@ def test_benchmark_tables_files_and_maps_by_hand(data, tmp_path, fake_replay, cl
     fig = figs["heatmap_all.png"]
     panels = [ax for ax in fig.axes if ax.get_title()]
     assert [ax.get_title() for ax in panels] == ests
-    assert panels[0].images[0].get_clim() == (0.0, 2.0)
+    assert panels[0].images[0].get_clim() == (0.0, 2.0) and panels[1].images[0].get_clim() == (0.0, 2.0)
     texts = [(t.get_text(), t.get_color()) for t in panels[1].texts]
     assert len(texts) == 8 + 2 + 2 and set(texts) == {("1.0", "w")}
     assert {t.get_text() for t in panels[0].texts} == {"2.0"} and {t.get_color() for t in panels[0].texts} == {"k"}
@@ -413,7 +420,8 @@ def test_benchmark_pairwise_three_percent_rule(data, tmp_path, fake_replay, monk
     im = axes[0].images[0]
     assert im.cmap(im.norm(1.0)) == to_rgba("#1b9e77") and im.cmap(im.norm(-1.0)) == to_rgba("#d95f02")
     assert im.cmap(im.norm(0.0)) == to_rgba("#bbbbbb") and tuple(im.cmap.get_bad()) == (0.0, 0.0, 0.0, 1.0)
-    assert im.origin == "lower"
+    assert im.origin == "lower" and axes[0].get_aspect() == "auto"
+    assert all(ax.images[0].get_clim() == (-1.0, 1.0) for ax in axes[:6])  # also where all cells are +1
     assert [t.get_text() for t in axes[0].get_xticklabels()] == ["0-10", "10-20", "20-40", ">40"]
     assert [t.get_text() for t in axes[0].get_yticklabels()] == [b[0] for b in POS_BUCKETS]
     assert "which estimator is better, 9 -> 5" in figs["better_pair.png"].get_suptitle()
@@ -430,10 +438,20 @@ def test_benchmark_one_estimator_draws_no_pairwise_map(data, tmp_path, fake_repl
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["observers"] == [9, 5] and cfg["pair"] == [9, 1] and cfg["seed"] == 3 and cfg["min_n"] == 30
     assert cfg["games"] == ["game_00000.npz", "game_00001.npz"] and cfg["rows"] == 2 * 2 * 13 * 22
-    assert (out / "heatmap_pair.png").read_bytes()[:4] == b"\x89PNG"
+    png = (out / "heatmap_all.png").read_bytes()
+    assert png[:4] == b"\x89PNG"
+    # 110 dpi: (0.6 + 2.1 + 0.8) x 4.0 inches = 385 x 440 pixels (IHDR width and height)
+    assert int.from_bytes(png[16:20], "big") == 385 and int.from_bytes(png[20:24], "big") == 440
     # all errors 1 m: the colour scale still reaches 1 m, and a 1 m cell is written in black
     panel = figs["heatmap_all.png"].axes[0]
     assert panel.images[0].get_clim() == (0.0, 1.0) and {t.get_color() for t in panel.texts} == {"k"}
+
+
+def test_benchmark_pairwise_black_where_either_is_missing(data, tmp_path, fake_replay, monkeypatch):
+    figs = _captured(monkeypatch)
+    run_benchmark(data, [NAME["A"], NAME["Inf"]], tmp_path / "o", max_games=1, min_n=2, progress=False)
+    img = figs["better_all.png"].axes[0].images[0].get_array()
+    assert np.ma.getmaskarray(img).all()  # A has values, Inf none: every cell black
 
 
 def test_benchmark_missing_and_nonfinite_lines(data, tmp_path, fake_replay):
