@@ -200,6 +200,7 @@ def test_server_conf_with_a_non_ascii_comment_reads_under_the_c_locale(tmp_path)
 
     path = tmp_path / "s.conf"
     path.write_bytes("# côté gauche\nserver::ball_decay = 0.9\n".encode())
+    assert load_server_conf(path) == {"ball_decay": (2, "0.9")}  # here (and so known to cover the reader)
     env = dict(os.environ, LC_ALL="C", LANG="C", PYTHONCOERCECLOCALE="0", PYTHONUTF8="0",
                PYTHONPATH=str(Path(ss2d_env.__file__).resolve().parent.parent))
     code = "import sys; from ss2d_env.core.params import ServerParams; " \
