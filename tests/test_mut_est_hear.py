@@ -274,3 +274,64 @@ def test_ball_heard_count_restarts_after_a_replacement():
     # heard again at cycle 17: its own count is 3 (>= 2), the sender 14.5 m away, diff 0.5: kept
     w = _hear_ball(est, 17, (11.0, 0.0))
     assert w.pos[0].tolist() == [10.5, 0.0] and w.error[0] == pytest.approx(3 * 0.9)
+
+
+def test_ball_rule_three_edges():
+    # sender 1.5 m from the ball (< 3 - 1): taken; ball exactly 3 m from the listener (not beyond 3): kept
+    w = _hear_ball(_ball_seen((11.5, 0.0)), 11, (10.4, 0.0))
+    assert w.pos[0][0] == 10.4
+    est = _est()
+    est.update(obs(10, seen=[0, 5], pos={0: (3.0, 0.0), 5: (3.5, 0.0)}, pos_count={0: 0, 5: 0}))
+    est.update(heard(obs(11, pos={0: (3.0, 0.0), 5: (3.5, 0.0)}, pos_count={0: 1, 5: 1}), {0: (3.2, 0.0)},
+                     sender={0: 5}))
+    assert est.predict().pos[0].tolist() == [3.0, 0.0]
+
+
+def test_ball_sender_as_far_as_the_listener_is_not_nearer():
+    # sender 10 m from the ball, listener 10 m: 10 < 0.95 * 10 is false; diff 0.5 < 1.5: kept
+    w = _hear_ball(_ball_seen((20.0, 0.0)), 12, (10.5, 0.0))
+    assert w.pos[0].tolist() == [10.0, 0.0]
+
+
+def test_ball_distances_from_an_observer_off_the_origin():
+    # listener at (-10, 0): 20 m from the ball at (10, 0); sender at (25, 0) 15 m from it: 15 < 19 -> taken
+    est = _est()
+    est.update(obs(10, seen=[0, 5], pos={0: (10.0, 0.0), 5: (25.0, 0.0)}, pos_count={0: 0, 5: 0},
+                   me_pos=(-10.0, 0.0)))
+    est.update(heard(obs(12, pos={0: (10.0, 0.0), 5: (25.0, 0.0)}, pos_count={0: 2, 5: 2}, me_pos=(-10.0, 0.0)),
+                     {0: (10.5, 0.0)}, sender={0: 5}))
+    assert est.predict().pos[0].tolist() == [10.5, 0.0]
+
+
+@pytest.mark.parametrize("sender, taken", [(1, True), (-1, False), (None, False)])
+def test_ball_speaker_left_1_and_no_speaker(sender, taken):
+    # left_1 at (12, 0), 2 m from the ball: as the speaker it is nearer than the listener (10 m);
+    # with no speaker (-1, or no heard_from at all) the distance is 316 m: kept
+    est = _est()
+    est.update(obs(10, seen=[0, 1], pos={0: (10.0, 0.0), 1: (12.0, 0.0)}, pos_count={0: 0, 1: 0}))
+    o = obs(12, pos={0: (10.0, 0.0), 1: (12.0, 0.0)}, pos_count={0: 2, 1: 2})
+    est.update(heard(o, {0: (10.5, 0.0)}, sender={0: sender if sender else -1}, with_from=sender is not None))
+    assert est.predict().pos[0][0] == (10.5 if taken else 10.0)
+
+
+def test_ball_pass_restarts_the_ball_count():
+    w = _hear_ball(_ball_seen((25.0, 0.0)), 13, (11.0, 0.0), vel=(1.0, 0.5), pass_=True)
+    assert w.pos[0].tolist() == [11.0, 0.0] and w.error[0] == pytest.approx(0.9)  # pos_count 1, not 3
+
+
+@pytest.mark.parametrize("case", ["unknown", "pass", "replaced"])
+def test_hearing_the_ball_leaves_left_1_alone(case):
+    # left_1 seen running (0.5, 0) at cycle 1, stopped after 5 unseen cycles; the ball's hearing must
+    # not restart it
+    est = _est()
+    est.update(obs(1, seen=[1], pos={1: (-20.0, 0.0)}, vel={1: (0.5, 0.0)}, pos_count={1: 0}, vel_count={1: 0}))
+    if case != "unknown":
+        est.update(obs(2, seen=[0], pos={0: (10.0, 0.0), 1: (-20.0, 0.0)}, pos_count={0: 0, 1: 1}))
+    for c in range(3, 9):
+        est.update(obs(c, pos={0: (10.0, 0.0), 1: (-20.0, 0.0)}, pos_count={0: c - 2, 1: c - 1}))
+    assert est.predict().pos[1][0] == pytest.approx(-17.5)  # 5 moves of 0.5
+    o = obs(9, pos={0: (10.0, 0.0), 1: (-20.0, 0.0)}, pos_count={0: 7, 1: 8})
+    est.update(heard(o, {0: (11.0, 0.0)}, vel={0: (1.0, 0.0)}, pass_=case == "pass"))
+    assert est.predict().pos[0][0] == 11.0
+    est.update(obs(10, pos={0: (10.0, 0.0), 1: (-20.0, 0.0)}, pos_count={0: 8, 1: 9}))
+    assert est.predict().pos[1][0] == pytest.approx(-17.5)
