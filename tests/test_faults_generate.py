@@ -23,8 +23,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _popen(out: Path, *args: str) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "ss2d_env", "generate", "--out", str(out), *args]
+    # SIGINT back to its default in the child: a test run started in the background of a
+    # non-interactive shell inherits SIGINT ignored, and Python then installs no Ctrl-C handler
     return subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_default_sigint)
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _run(out: Path, *args: str) -> subprocess.CompletedProcess:
