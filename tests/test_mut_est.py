@@ -350,6 +350,13 @@ def test_helios_one_cycle_player_velocity_moves_four_times():
         assert est.predict().pos[5][0] == pytest.approx(x), k
 
 
+def test_helios_left_1_gets_a_displacement_velocity_too():
+    est = _helios()
+    est.update(obs(10, seen=[1], pos={1: (10.0, 0.0)}, pos_count={1: 0}))
+    est.update(obs(11, seen=[1], pos={1: (10.5, 0.0)}, pos_count={1: 0}))
+    assert est.predict().vel[1].tolist() == pytest.approx([0.2, 0.0])  # 0.5 m in 1 cycle, times 0.4
+
+
 def test_helios_player_gap_of_three_cycles_gives_no_velocity():
     est = _helios()
     est.update(obs(10, seen=[5], pos={5: (10.0, 0.0)}, pos_count={5: 0}))
