@@ -118,7 +118,8 @@ def test_round_trips_within_each_quantisation(bp, bv, u, pp, body, gp, players):
     (ps,) = decode_say(encode_say([Pass(u % 11 + 1, pp, bp, bv)]))
     assert ps.receiver == u % 11 + 1 and _close(ps.target, pp, sy / 2) and _close(ps.ball_vel, bv, sv / 2)
     (d, h) = decode_say(encode_say([Dribble(pp, u % 10 + 1), PassRequest(pp)]))
-    assert _close(d.target, pp, 0.25) and d.count == u % 10 + 1
+    # the dribble's y index stops at 135 of radix 136: y above 33.5 is heard as 33.5
+    assert _close(d.target, (pp[0], min(pp[1], 33.5)), 0.25) and d.count == u % 10 + 1
     assert _close(h.target, (min(max(pp[0], -52.0), 52.0), pp[1]), 0.11)  # h clips x to [-52, 52]
 
 

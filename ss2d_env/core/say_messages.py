@@ -405,7 +405,9 @@ def _dec_dribble(s: str, sender: int) -> Dribble:
 
 def _enc_dribble(m: Dribble) -> str:
     x, y = m.target
-    ix, iy = round((_clip(-52.5, x, 52.5) + 52.5) / 0.5), round((_clip(-34.0, y, 34.0) + 34.0) / 0.5)
+    # y takes 136 values (radix 136): its index stops at 135 (y <= 33.5) instead of carrying into x
+    # (a bound as the other builders write their fields; not checked against a real say with y > 33.5)
+    ix, iy = _idx(_clip(-52.5, x, 52.5) + 52.5, 0.5, 210), _idx(_clip(-34.0, y, 34.0) + 34.0, 0.5, 135)
     return ac.encode_int((ix * 136 + iy) * 10 + int(_clip(1, m.count, 10)) - 1, 3)
 
 
