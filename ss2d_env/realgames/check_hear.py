@@ -42,7 +42,7 @@ from ss2d_env.core.hear import (
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
 from ss2d_env.io.rcl import RclCommand, read_rcl
 
-from .game_dir import parse_observer, rcg_path, rcl_path
+from .game_dir import heard_paths, observer_files, parse_observer, rcg_path, rcl_path
 
 __all__ = ["HeardMessage", "read_heard", "heard_paths", "rcl_path", "check_hear", "format_check_hear", "KINDS"]
 
@@ -68,13 +68,6 @@ class HeardMessage:
     unum: int
     text: str
     line: int
-
-
-def heard_paths(game_dir: str | Path) -> dict[str, Path]:
-    """``{"l_9": path, ...}``: the heard files of ``game_dir`` (``heard_<side>_<unum>.txt.gz``)."""
-    game_dir = Path(game_dir)
-    prefix, suffix = "heard_", ".txt.gz"
-    return {p.name[len(prefix):-len(suffix)]: p for p in sorted(game_dir.glob(f"{prefix}*{suffix}"))}
 
 
 def _quoted(body: str) -> tuple[str, str]:
@@ -390,25 +383,12 @@ def check_hear(game_dir: str | Path, *, observers=None) -> dict:
         naming the file and line.
     """
     game_dir = Path(game_dir)
-    if not game_dir.is_dir():
-        raise FileNotFoundError(f"{game_dir}: not a game folder")
-    available = heard_paths(game_dir)
-    if observers is None:
-        names = list(available)
-    else:
-        names = [str(o).strip() for o in observers]
-        for o in names:
-            parse_observer(o)
-        missing = [o for o in names if o not in available]
-        if missing:
-            raise FileNotFoundError(f"{game_dir}: no heard_<side>_<unum>.txt.gz for observer(s) "
-                                    f"{', '.join(missing)}; available: {', '.join(available) or 'none'}")
-    if not names:
-        raise FileNotFoundError(f"no heard_<side>_<unum>.txt.gz files in {game_dir}")
+    files = observer_files(game_dir, observers, ("heard",))
+    names = list(files)
     game = _load_game(game_dir)
     rows = {}
     for o in names:
-        rows[o] = _observer(game, o, available[o])
+        rows[o] = _observer(game, o, files[o]["heard"])
     field = [r for o, r in rows.items() if not o.endswith("_1")]
     goalie = [r for o, r in rows.items() if o.endswith("_1")]
     return {"game": str(game_dir), "rules": vars(game.rules).copy(),

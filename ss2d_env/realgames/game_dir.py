@@ -23,7 +23,8 @@ from pathlib import Path
 
 from ss2d_env.core.constants import object_index
 
-__all__ = ["rcg_path", "rcl_path", "see_paths", "observer_files", "parse_observer", "load_see_csv", "load_belief_csv",
+__all__ = ["rcg_path", "rcl_path", "heard_paths", "see_paths", "observer_files", "parse_observer", "load_see_csv",
+           "load_belief_csv",
            "check_frames", "SEE_COLUMNS", "BELIEF_COLUMNS"]
 
 SEE_COLUMNS = ("frame", "obj", "team", "target_side", "target_unum", "dist", "dir", "dist_chg", "dir_chg",
@@ -31,7 +32,8 @@ SEE_COLUMNS = ("frame", "obj", "team", "target_side", "target_unum", "dist", "di
 BELIEF_COLUMNS = ("frame", "kind", "target_side", "target_unum", "x", "y", "pos_count")
 SEE_OBJECTS = ("ball", "ball_close", "player", "player_close")
 BELIEF_KINDS = ("self", "ball", "t", "o", "ut", "uo", "u")
-_FILE_KINDS = ("see", "belief")
+_FILE_KINDS = ("see", "belief", "heard")
+_SUFFIX = {"see": ".csv.gz", "belief": ".csv.gz", "heard": ".txt.gz"}
 
 
 def rcg_path(game_dir: str | Path) -> Path:
@@ -46,8 +48,13 @@ def rcg_path(game_dir: str | Path) -> Path:
 
 
 def _kind_paths(game_dir: Path, kind: str) -> dict[str, Path]:
-    prefix, suffix = f"{kind}_", ".csv.gz"
+    prefix, suffix = f"{kind}_", _SUFFIX[kind]
     return {p.name[len(prefix):-len(suffix)]: p for p in sorted(game_dir.glob(f"{prefix}*{suffix}"))}
+
+
+def heard_paths(game_dir: str | Path) -> dict[str, Path]:
+    """``{"l_9": path, ...}``: the heard files of ``game_dir`` (``heard_<side>_<unum>.txt.gz``)."""
+    return _kind_paths(Path(game_dir), "heard")
 
 
 def rcl_path(game_dir: str | Path) -> Path:
@@ -88,7 +95,7 @@ def observer_files(game_dir: str | Path, observers: Iterable[str] | None = None,
         raise ValueError(f"file kinds must be among {_FILE_KINDS}, got {bad}")
     found = {k: _kind_paths(game_dir, k) for k in kinds}
     available = sorted(set.intersection(*(set(v) for v in found.values())) if found else set())
-    wanted = " and ".join(f"{k}_<side>_<unum>.csv.gz" for k in kinds)
+    wanted = " and ".join(f"{k}_<side>_<unum>{_SUFFIX[k]}" for k in kinds)
     if observers is None:
         names = available
     else:
