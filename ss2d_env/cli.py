@@ -482,12 +482,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(rsub, "check-physics", "one-step replay of a real game: the rcl's commands on the rcg's "
                  "states, each object's error against the server's noise bound", _rcg_check_physics)
     p.add_argument("game_dir", help="folder with raw/game.rcg[.gz] and raw/game.rcl[.gz]")
-    p.add_argument("--model", choices=("project",), default="project",
-                   help="the one-step model: project = today's core functions, player type 0, effort 1")
+    p.add_argument("--model", choices=("faithful", "type0"), default="faithful",
+                   help="the one-step model: faithful = the core with each player's logged type, effort and "
+                   "tackle outcome; type0 = the core type-blind (every player type 0, effort 1)")
     p.add_argument("--use-log-effort", action="store_true",
-                   help="diagnostic: each player's effort from the rcg's (s stamina effort ...) instead of 1")
+                   help="with --model type0: each player's effort from the rcg's (s stamina effort ...) instead of 1")
     p.add_argument("--use-log-types", action="store_true",
-                   help="diagnostic: each player's heterogeneous type from the rcg's player_type lines")
+                   help="with --model type0: each player's heterogeneous type from the rcg's player_type lines")
     p.add_argument("--max-frames", type=positive_int, default=None, help="read only the first N frames")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "says", "decode a real game's say messages in librcsc's formats: decode rate, counts "

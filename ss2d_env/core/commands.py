@@ -14,10 +14,11 @@ import numpy as np
 from .fastmath import clip
 from .params import ServerParams
 
-__all__ = ["turn_neck_to", "Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "dash_accel", "kick_accel",
-           "turn_amount", "kickable", "catch_reach"]
+__all__ = ["turn_neck_to", "Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "TACKLE", "dash_accel",
+           "dash_cost", "dash_direction", "kick_accel", "turn_amount", "kickable", "catch_reach",
+           "tackle_fail_probability", "tackle_accel"]
 
-NONE, DASH, TURN, KICK, CATCH = 0, 1, 2, 3, 4
+NONE, DASH, TURN, KICK, CATCH, TACKLE = 0, 1, 2, 3, 4, 5
 N_PLAYERS = 22
 
 
@@ -29,8 +30,9 @@ def _zeros():
 class Commands:
     """One cycle of commands for all 22 players (units as in the rcssserver protocol).
 
-    ``kind``: NONE/DASH/TURN/KICK/CATCH. ``power``: dash/kick power [-100, 100] or turn moment
-    [deg]. ``direction``: dash/kick/catch direction relative to the body [deg].
+    ``kind``: NONE/DASH/TURN/KICK/CATCH/TACKLE. ``power``: dash/kick power [-100, 100], turn
+    moment [deg] or tackle direction [deg, relative to the body]. ``direction``: dash/kick/catch
+    direction relative to the body [deg].
     ``neck``: turn_neck moment [deg]. ``view``: requested view width (0/1/2) or -1 = unchanged.
     """
 
@@ -42,34 +44,83 @@ class Commands:
 
 
 def _dir_rate(p: ServerParams, dir_deg: np.ndarray) -> np.ndarray:
-    """Rcssserver's dash direction rate (back 0.7, side 0.4, forward 1)."""
-    back, side = 0.7, 0.4
+    """Rcssserver's dash direction rate (``back_dash_rate`` 0.7, ``side_dash_rate`` 0.4, forward 1), in [0, 1]."""
+    back, side = p.back_dash_rate, p.side_dash_rate
     a = np.abs(dir_deg)
-    return np.where(a > 90.0, back - (back - side) * (1.0 - (a - 90.0) / 90.0),
+    rate = np.where(a > 90.0, back - (back - side) * (1.0 - (a - 90.0) / 90.0),
                     side + (1.0 - side) * (1.0 - a / 90.0))
+    return np.clip(rate, 0.0, 1.0)
+
+
+def dash_direction(p: ServerParams, dir_deg) -> np.ndarray:
+    """The dash direction the server uses [deg]: clipped to [min_dash_angle, max_dash_angle] and rounded
+    to a multiple of ``dash_angle_step`` (rcssserver 19 ``leg.cpp``; a step of 0 keeps any direction)."""
+    d = clip(np.asarray(dir_deg, dtype=np.float64), p.min_dash_angle, p.max_dash_angle)
+    if p.dash_angle_step > 1e-10:
+        d = p.dash_angle_step * np.rint(d / p.dash_angle_step)
+    return d
+
+
+def dash_cost(p: ServerParams, power, stamina=None, extra_stamina=None) -> tuple[np.ndarray, np.ndarray]:
+    """(effective power, stamina consumed) of dashes, rcssserver 19's two-leg rule.
+
+    The power is clipped to [min_dash_power, max_dash_power] (v19: 0..100, no backward dash);
+    each leg consumes ``power / 2`` forward (``|power|`` backward), the sum is capped by
+    ``stamina + extra_stamina`` (no cap when ``stamina`` is None); the effective power is the
+    consumption forward and ``-consumption / 2`` backward.
+    """
+    power = clip(np.asarray(power, dtype=np.float64), p.min_dash_power, p.max_dash_power)
+    need = np.where(power < 0.0, -2.0 * power, power)
+    if stamina is not None:
+        extra = p.extra_stamina if extra_stamina is None else extra_stamina
+        need = np.minimum(need, np.asarray(stamina, dtype=np.float64) + extra)
+    eff = np.where(power < 0.0, -need / 2.0, need)
+    return eff, need
 
 
 def dash_accel(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np.ndarray,
-               effort: np.ndarray | float = 1.0) -> np.ndarray:
-    """Acceleration (N, 2) [m/cycle^2] of dashes: power * dash_power_rate * effort * dir_rate."""
-    power = clip(power, p.minpower, p.maxpower)
-    eff = np.abs(power) * p.dash_power_rate * effort * _dir_rate(p, dir_deg)
-    eff = np.minimum(eff, p.player_accel_max)
-    ang = body + np.deg2rad(np.where(power < 0.0, dir_deg + 180.0, dir_deg))
-    return np.stack([eff * np.cos(ang), eff * np.sin(ang)], axis=-1)
+               effort: np.ndarray | float = 1.0, *, dash_power_rate=None, stamina=None, extra_stamina=None,
+               y=None, side=None) -> np.ndarray:
+    """Acceleration (N, 2) [m/cycle^2] of dashes: ``effort * power * dir_rate * dash_power_rate``.
+
+    rcssserver 19 (``Player::applyDashEffect``, ``Leg::calcDashAccel``): the power of
+    :func:`dash_cost` (clipped to ``min_dash_power`` 0 .. 100 and, when ``stamina`` is given,
+    capped by ``stamina + extra_stamina``), the direction of :func:`dash_direction` relative to
+    ``body`` [rad], the direction rate of the side/back dash rates; ``dash_power_rate`` per
+    player (default the type-0 value of ``p``); with ``y`` [m] and ``side`` (0 left, 1 right)
+    given, a player at y < 0 is slowed by ``slowness_on_top_for_*_team``. Both legs get the same
+    power and direction, so the body does not turn. Clipped to ``player_accel_max``.
+    """
+    d = dash_direction(p, dir_deg)
+    eff_power, _ = dash_cost(p, power, stamina, extra_stamina)
+    rate = p.dash_power_rate if dash_power_rate is None else dash_power_rate
+    mag = np.abs(effort * eff_power * _dir_rate(p, d) * rate)
+    if y is not None and side is not None:
+        slow = np.where(np.asarray(side) == 0, p.slowness_on_top_for_left_team, p.slowness_on_top_for_right_team)
+        mag = np.where(np.asarray(y) < 0.0, mag / slow, mag)
+    mag = np.minimum(mag, p.player_accel_max)
+    ang = body + np.deg2rad(d)
+    sign = np.where(eff_power < 0.0, -1.0, 1.0)
+    return np.stack([sign * mag * np.cos(ang), sign * mag * np.sin(ang)], axis=-1)
 
 
 def turn_amount(p: ServerParams, moment_deg: np.ndarray, speed: np.ndarray,
-                rng: np.random.Generator) -> np.ndarray:
-    """Actual turn [rad]: moment * (1 + U(-rand, rand)) / (1 + inertia_moment * |v|)."""
+                rng: np.random.Generator, *, inertia_moment=None) -> np.ndarray:
+    """Actual turn [rad]: moment * (1 + U(-rand, rand)) / (1 + inertia_moment * |v|).
+
+    ``inertia_moment`` per player (default type 0's from ``p``); ``speed`` [m/cycle] before the step.
+    """
     moment = clip(moment_deg, p.minmoment, p.maxmoment)
     noise = 1.0 + rng.uniform(-p.player_rand, p.player_rand, np.shape(moment))
-    return np.deg2rad(moment * noise / (1.0 + p.inertia_moment * speed))
+    inertia = p.inertia_moment if inertia_moment is None else inertia_moment
+    return np.deg2rad(moment * noise / (1.0 + inertia * speed))
 
 
-def kickable(p: ServerParams, dist: np.ndarray) -> np.ndarray:
-    """Ball within player_size + ball_size + kickable_margin [m]."""
-    return dist <= p.player_size + p.ball_size + p.kickable_margin
+def kickable(p: ServerParams, dist: np.ndarray, *, kickable_margin=None, player_size=None) -> np.ndarray:
+    """Ball within player_size + ball_size + kickable_margin [m] (the type's margin and size when given)."""
+    margin = p.kickable_margin if kickable_margin is None else kickable_margin
+    size = p.player_size if player_size is None else player_size
+    return dist <= size + p.ball_size + margin
 
 
 def catch_reach(p: ServerParams) -> float:
@@ -78,30 +129,86 @@ def catch_reach(p: ServerParams) -> float:
 
 
 def kick_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, power, dir_deg,
-               rng: np.random.Generator) -> np.ndarray:
+               rng: np.random.Generator, *, kickable_margin=None, kick_rand=None, kick_power_rate=None,
+               player_size=None, clip_accel: bool = True) -> np.ndarray:
     """Ball acceleration [m/cycle^2] of one kick, rcssserver's effective power and kick noise.
 
     ``eff = power * kick_power_rate * (1 - 0.25 * dir_diff / pi - 0.25 * gap / kickable_margin)``
     with ``gap`` the ball-player distance minus both radii; noise
-    ``polar(U(0, kick_rand * power/100 * (pos_rate + speed_rate)), U(-pi, pi))``.
+    ``polar(U(0, kick_rand * power/100 * (pos_rate + speed_rate)), U(-pi, pi))``. The power is
+    clipped to [minpower, maxpower] (a negative power kicks backwards), the direction to
+    [minmoment, maxmoment] [deg]. The kicker's type constants come as keywords (default type 0).
+    The server sums the kicks of a cycle and clips the ball's acceleration once
+    (``ball_accel_max``): pass ``clip_accel=False`` and clip the sum (:class:`~.field.Field` does).
     """
-    power = float(clip(power, 0.0, p.maxpower))
+    margin = p.kickable_margin if kickable_margin is None else kickable_margin
+    krand = p.kick_rand if kick_rand is None else kick_rand
+    rate = p.kick_power_rate if kick_power_rate is None else kick_power_rate
+    size = p.player_size if player_size is None else player_size
+    power = float(clip(power, p.minpower, p.maxpower))
+    dir_deg = float(clip(dir_deg, p.minmoment, p.maxmoment))
     rel = np.asarray(ball_pos) - np.asarray(player_pos)
     dist = float(np.hypot(*rel))
-    gap = max(0.0, dist - p.player_size - p.ball_size)
+    gap = dist - size - p.ball_size
     dir_diff = abs(float(np.angle(np.exp(1j * (np.arctan2(rel[1], rel[0]) - body)))))
-    eff = power * p.kick_power_rate * (1.0 - 0.25 * dir_diff / np.pi - 0.25 * gap / p.kickable_margin)
+    eff = power * rate * (1.0 - 0.25 * dir_diff / np.pi - 0.25 * gap / margin)
     ang = body + np.deg2rad(dir_deg)
     accel = np.array([eff * np.cos(ang), eff * np.sin(ang)])
-    pos_rate = 0.5 + 0.25 * (dir_diff / np.pi + gap / p.kickable_margin)
+    pos_rate = 0.5 + 0.25 * (dir_diff / np.pi + gap / margin)
     speed_rate = 0.5 + 0.5 * float(np.hypot(*ball_vel)) / (p.ball_speed_max * p.ball_decay)
-    r = rng.uniform(0.0, p.kick_rand * (power / p.maxpower) * (pos_rate + speed_rate))
+    max_rand = krand * (power / p.maxpower) * (pos_rate + speed_rate)
+    r = rng.uniform(min(0.0, max_rand), max(0.0, max_rand))
     th = rng.uniform(-np.pi, np.pi)
     accel += (r * np.cos(th), r * np.sin(th))
-    norm = float(np.hypot(*accel))
-    if norm > p.ball_accel_max:
-        accel *= p.ball_accel_max / norm
+    if clip_accel:
+        norm = float(np.hypot(*accel))
+        if norm > p.ball_accel_max:
+            accel *= p.ball_accel_max / norm
     return accel
+
+
+def tackle_fail_probability(p: ServerParams, player_pos, body, ball_pos, *, foul: bool = False) -> float:
+    """rcssserver's tackle failure probability ``(|x| / dist)^e + (|y| / tackle_width)^e``.
+
+    ``(x, y)`` is the ball in the tackler's body frame [m]; ``dist`` is ``tackle_dist`` in front
+    (x > 0) and ``tackle_back_dist`` behind (0 in v19: a tackle backwards always fails, returns
+    1); ``e`` is ``tackle_exponent`` (``foul_exponent`` for a foul tackle while an opponent can
+    kick the ball). A value >= 1 means the tackle fails for sure.
+    """
+    rel = np.asarray(ball_pos, dtype=np.float64) - np.asarray(player_pos, dtype=np.float64)
+    c, s = np.cos(-body), np.sin(-body)
+    x, y = rel[0] * c - rel[1] * s, rel[0] * s + rel[1] * c
+    dist = p.tackle_dist if x > 0.0 else p.tackle_back_dist
+    if abs(dist) <= 1e-5:
+        return 1.0
+    e = p.foul_exponent if foul else p.tackle_exponent
+    return float((abs(x) / dist) ** e + (abs(y) / p.tackle_width) ** e)
+
+
+def tackle_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, angle_deg, fail_probability,
+                 rng: np.random.Generator, *, kick_rand=None) -> np.ndarray:
+    """Ball acceleration [m/cycle^2] of a successful tackle (protocol >= 12, rcssserver ``Player::tackle``).
+
+    ``eff = (max_back_tackle_power + (max_tackle_power - max_back_tackle_power) * (1 - |angle| / pi))
+    * tackle_power_rate * (1 - 0.5 * |ball angle from body| / pi)`` towards ``body + angle``
+    (``angle`` clipped to [minmoment, maxmoment] deg); noise ``polar(U(0, kick_rand *
+    tackle_rand_factor * (pos_rate + speed_rate)), U(-pi, pi))`` with ``pos_rate = 0.5 + 0.5 *
+    (1 - fail_probability)``. The ball's acceleration is clipped with the other pushes (Field).
+    """
+    krand = p.kick_rand if kick_rand is None else kick_rand
+    angle = np.deg2rad(float(clip(angle_deg, p.minmoment, p.maxmoment)))
+    rel = np.asarray(ball_pos, dtype=np.float64) - np.asarray(player_pos, dtype=np.float64)
+    ball_dir = abs(float(np.angle(np.exp(1j * (np.arctan2(rel[1], rel[0]) - body)))))
+    eff = (p.max_back_tackle_power + (p.max_tackle_power - p.max_back_tackle_power) * (1.0 - abs(angle) / np.pi))
+    eff *= p.tackle_power_rate * (1.0 - 0.5 * ball_dir / np.pi)
+    ang = body + angle
+    accel = np.array([eff * np.cos(ang), eff * np.sin(ang)])
+    pos_rate = 0.5 + 0.5 * (1.0 - fail_probability)
+    speed_rate = 0.5 + 0.5 * float(np.hypot(*ball_vel)) / (p.ball_speed_max * p.ball_decay)
+    max_rand = krand * p.tackle_rand_factor * (pos_rate + speed_rate)
+    r = rng.uniform(0.0, max_rand)
+    th = rng.uniform(-np.pi, np.pi)
+    return accel + (r * np.cos(th), r * np.sin(th))
 
 
 def kick_power_for(p: ServerParams, player_pos, body, ball_pos, ball_vel, target_vel):

@@ -1,143 +1,191 @@
-"""The pymunk field: 22 players and the ball moved with rcssserver's movement model.
+"""The field: 22 players and the ball moved by rcssserver 19's movement and collision rules.
 
-State lives in numpy arrays in the global frame (metres, metres/cycle, radians); pymunk moves
-the bodies one cycle (dt = 1) and resolves contacts. Per cycle (SENSOR_NOTES 2.7):
-accelerations added and clipped, noise ``polar(U(0, rand*|v|), U(-pi, pi))`` added, ``pos += vel``
-(pymunk), colliding objects get ``vel *= -0.1`` (rcssserver's rule), then ``vel *= decay``.
+State lives in numpy arrays in the global frame (metres, metres/cycle, radians). One cycle, in
+the server's order (``MPObject::_inc`` for every object, then ``Stadium::collisions``):
 
-Where it differs from rcssserver: pymunk finds contacts at the start of a step, so an overlap
-created by a move is pushed apart during the next cycle's step (rcssserver does it at the end
-of the same step); goal posts are static circles of radius 0.06 m as in rcssserver.
+1. the pushes of the cycle (dashes, the sum of the kicks and tackles on the ball) are clipped
+   to the object's ``accel_max`` (``player_accel_max``, ``ball_accel_max``), added to the
+   velocity, the velocity is clipped to the object's ``speed_max`` (the player's type's);
+2. noise ``polar(U(0, rand * |v|), U(-pi, pi))`` is added;
+3. an object starting inside a goal post (radius 0.06 m + its size) is pushed out; a move that
+   crosses a post bounces off it (``goal_posts``: the segment query runs on a pymunk space that
+   holds the four posts, the reflection is the server's);
+4. ``pos += vel`` and ``vel *= decay`` (the type's ``player_decay``, ``ball_decay``);
+5. collisions are resolved **in the same step** (:mod:`.collisions`): overlapping pairs are moved
+   apart from their midpoint, up to 10 passes; every object that collided gets ``vel *= -0.1``.
+
+Per-object constants come from a :class:`~.player_types.TypeArrays` (type 0 for everyone when
+none is given): ``decay``, ``speed_max``, ``size``; the arrays may be changed between steps.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pymunk
-import pymunk.batch as pmb
 
-from . import kernels
+from . import collisions
 from .params import ServerParams
+from .player_types import TypeArrays
 
-__all__ = ["Field", "N_OBJECTS", "BALL"]
+__all__ = ["Field", "N_OBJECTS", "BALL", "GOAL_POST_RADIUS", "goal_post_centres"]
 
 N_OBJECTS = 23  # ball, left_1..11, right_1..11
 BALL = 0
-_POST_RADIUS = 0.06  # [m] rcssserver goal post radius
-_FIELDS = pmb.BodyFields.POSITION | pmb.BodyFields.VELOCITY
+GOAL_POST_RADIUS = 0.06  # [m] rcssserver ServerParam::goalPostRadius()
+_EPS = 1.0e-10  # rcssserver's EPS
+
+
+def goal_post_centres(p: ServerParams) -> np.ndarray:
+    """(4, 2) post centres [m]: ``(+-(pitch_length/2 - r), +-(goal_width/2 + r))`` (rcssserver nearestPost)."""
+    x = p.pitch_length / 2.0 - GOAL_POST_RADIUS
+    y = p.goal_width / 2.0 + GOAL_POST_RADIUS
+    return np.array([[-x, -y], [-x, y], [x, -y], [x, y]])
 
 
 class Field:
-    """Numpy state + pymunk space for one match. Object order: ball, left_1..11, right_1..11."""
+    """Numpy state for one match. Object order: ball, left_1..11, right_1..11."""
 
-    def __init__(self, params: ServerParams) -> None:
+    def __init__(self, params: ServerParams, types: TypeArrays | None = None) -> None:
         self.params = params
+        types = types if types is not None else TypeArrays.default(params)
         self.pos = np.zeros((N_OBJECTS, 2))  # [m]
         self.vel = np.zeros((N_OBJECTS, 2))  # [m/cycle], post-decay
         self.body = np.zeros(N_OBJECTS)  # [rad] global body angle (ball: unused)
         self.neck = np.zeros(N_OBJECTS)  # [rad] relative to body
         self.stamina = np.full(N_OBJECTS, params.stamina_max)
-        self.collided = np.zeros(N_OBJECTS, dtype=bool)
-        self.decay = np.full(N_OBJECTS, params.player_decay)
-        self.decay[BALL] = params.ball_decay
+        self.collided = np.zeros(N_OBJECTS, dtype=bool)  # any collision this step (vel *= -0.1)
+        self.ball_collided = np.zeros(N_OBJECTS, dtype=bool)  # players that touched the ball
+        self.player_collided = np.zeros(N_OBJECTS, dtype=bool)  # players that touched a player
+        self.post_collided = np.zeros(N_OBJECTS, dtype=bool)
         self.rand = np.full(N_OBJECTS, params.player_rand)
         self.rand[BALL] = params.ball_rand
-        self.speed_max = np.full(N_OBJECTS, params.player_speed_max)
-        self.speed_max[BALL] = params.ball_speed_max
+        self.accel_max = np.full(N_OBJECTS, params.player_accel_max)
+        self.accel_max[BALL] = params.ball_accel_max
+        self.set_types(types)
+        self._posts = goal_post_centres(params)
         self._build_space()
 
-    def _build_space(self) -> None:
-        # threaded=False and a fresh space per match (PettingZoo pistonball, Gymnasium #728)
-        space = pymunk.Space(threaded=False)
-        space.gravity = (0.0, 0.0)
-        space.damping = 1.0
-        space.collision_slop = 0.0
-        space.iterations = 4
+    def set_types(self, types: TypeArrays) -> None:
+        """Take the players' decay, top speed and size from ``types`` (the ball's from the params)."""
         p = self.params
-        self._bodies = []
-        for i in range(N_OBJECTS):
-            radius = p.ball_size if i == BALL else p.player_size
-            mass = 0.2 if i == BALL else 60.0  # ball_weight, player_weight
-            body = pymunk.Body(mass, float("inf"))
-            shape = pymunk.Circle(body, radius)
-            shape.elasticity = 0.0
-            shape.friction = 0.0
-            space.add(body, shape)
-            self._bodies.append(body)
-        hx, hw = p.pitch_length / 2.0, p.goal_width / 2.0 + _POST_RADIUS
-        for x in (-hx, hx):
-            for y in (-hw, hw):
-                post = pymunk.Circle(space.static_body, _POST_RADIUS, (x, y))
-                post.elasticity = 0.0
-                space.add(post)
+        self.decay = types.player_decay.copy()
+        self.decay[BALL] = p.ball_decay
+        self.speed_max = types.player_speed_max.copy()
+        self.speed_max[BALL] = p.ball_speed_max
+        self.size = types.player_size.copy()
+        self.size[BALL] = p.ball_size
+
+    def _build_space(self) -> None:
+        # the goal posts as static circles; a fresh space per field (PettingZoo pistonball, Gymnasium #728)
+        space = pymunk.Space(threaded=False)
+        for x, y in self._posts:
+            space.add(pymunk.Circle(space.static_body, GOAL_POST_RADIUS, (float(x), float(y))))
         self.space = space
-        self._buf_out = pmb.Buffer()
-        # batch order: the 23 dynamic bodies in insertion order, then the static body (posts)
-        self._packed = np.zeros((N_OBJECTS + 1, 4))
-        self._buf_in = pmb.Buffer()
-        self._buf_in.set_float_buf(self._packed)
-        radii = np.full(N_OBJECTS, self.params.player_size)
-        radii[BALL] = self.params.ball_size
-        self._contact2 = ((radii[:, None] + radii[None, :]) * 1.0001) ** 2
 
-    def __getstate__(self) -> dict:
-        # pymunk spaces pickle (contacts included); the cffi batch buffers do not
-        state = self.__dict__.copy()
-        del state["_buf_out"], state["_buf_in"]
-        return state
+    def step(self, accel: np.ndarray, rng: np.random.Generator, *, play_on: bool = True,
+             catcher: int = -1) -> None:
+        """Advance one cycle with per-object pushes ``accel`` (23, 2) [m/cycle^2].
 
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._buf_out = pmb.Buffer()
-        self._buf_in = pmb.Buffer()
-        self._buf_in.set_float_buf(self._packed)
-
-    def step(self, accel: np.ndarray, rng: np.random.Generator) -> None:
-        """Advance one cycle with per-object accelerations ``accel`` (23, 2) [m/cycle^2]."""
-        v = self.vel + accel
+        ``play_on`` selects the server's ball-player collision rule (outside play_on the ball
+        stays and the player is moved off it); ``catcher`` (an object index or -1) is the goalie
+        holding the ball, which does not collide with it.
+        """
+        a = np.asarray(accel, dtype=np.float64)
+        an = np.hypot(a[:, 0], a[:, 1])
+        over = an > self.accel_max
+        if over.any():
+            a = a.copy()
+            a[over] *= (self.accel_max[over] / an[over])[:, None]
+        pushed = an > 0.0
+        v = np.where(pushed[:, None], self.vel + a, self.vel)
         speed = np.hypot(v[:, 0], v[:, 1])
-        over = speed > self.speed_max
+        over = pushed & (speed > self.speed_max)
         if over.any():
             v[over] *= (self.speed_max[over] / speed[over])[:, None]
-            speed = np.minimum(speed, self.speed_max)
-        # movement noise: polar(U(0, rand*|v|), U(-pi, pi))
+        # movement noise: polar(U(0, rand*|v|), U(-pi, pi)), |v| after acceleration and clipping
+        speed = np.hypot(v[:, 0], v[:, 1])
         r = rng.random(N_OBJECTS) * self.rand * speed
         th = rng.uniform(-np.pi, np.pi, N_OBJECTS)
         v[:, 0] += r * np.cos(th)
         v[:, 1] += r * np.sin(th)
-        packed = self._packed
-        packed[:N_OBJECTS, 0:2] = self.pos
-        packed[:N_OBJECTS, 2:4] = v
-        pmb.set_space_bodies(self.space, _FIELDS, self._buf_in)
-        self.space.step(1.0)
-        out = self._buf_out
-        out.clear()
-        pmb.get_space_bodies(self.space, _FIELDS, out)
-        data = np.frombuffer(out.float_buf(), dtype=np.float64).reshape(-1, 4)[:N_OBJECTS]
-        self.pos = data[:, 0:2].copy()
+        self.post_collided[:] = False
+        pos = self.pos + v
+        near = self._near_posts(self.pos, v)
+        for i in np.nonzero(near)[0]:
+            pos[i], v[i], self.post_collided[i] = self._post_move(self.pos[i], v[i], float(self.size[i]), rng)
+        v *= self.decay[:, None]
         self.collided[:] = False
-        if self._any_contact():
-            self.collided[self._contact_bodies()] = True
-            v[self.collided] *= -0.1
-        self.vel = v * self.decay[:, None]
+        self.ball_collided[:] = False
+        self.player_collided[:] = False
+        collisions.resolve(pos, self.size, play_on, catcher, self.collided, self.ball_collided,
+                           self.player_collided)
+        v[self.collided] *= -0.1
+        self.pos = pos
+        self.vel = v
 
-    def _any_contact(self) -> bool:
-        if kernels.AVAILABLE:
-            self._overlap_any = np.zeros(N_OBJECTS, dtype=bool)
-            return bool(kernels.overlaps(self.pos, self._contact2, self._overlap_any))
-        d = self.pos[:, None, :] - self.pos[None, :, :]
-        dist2 = d[..., 0] ** 2 + d[..., 1] ** 2
-        np.fill_diagonal(dist2, np.inf)
-        # rcssserver's rule applies to objects overlapping after the move
-        self._overlap = dist2 < self._contact2
-        return bool(self._overlap.any())
+    # ------------------------------------------------------------------ goal posts
+    def _near_posts(self, pos: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Objects whose move may touch a post (a cheap box test; the exact rule in :meth:`_post_move`)."""
+        reach = GOAL_POST_RADIUS + self.size + np.hypot(v[:, 0], v[:, 1]) + 0.01
+        hx, hy = self._posts[3]
+        return (np.abs(np.abs(pos[:, 0]) - hx) < reach) & (np.abs(np.abs(pos[:, 1]) - hy) < reach)
 
-    def _contact_bodies(self) -> np.ndarray:
-        if kernels.AVAILABLE:
-            return self._overlap_any
-        return self._overlap.any(axis=1)
+    def _nearest_post(self, pos) -> np.ndarray:
+        x = self._posts[3, 0] if pos[0] > 0 else -self._posts[3, 0]
+        y = self._posts[3, 1] if pos[1] > 0 else -self._posts[3, 1]
+        return np.array([x, y])
+
+    def _post_move(self, pos, vel, size: float, rng: np.random.Generator):
+        """One object's move with rcssserver's post rule: (end position, velocity, touched a post)."""
+        pos, vel = np.array(pos, dtype=np.float64), np.array(vel, dtype=np.float64)
+        radius = GOAL_POST_RADIUS + size
+        hit = False
+        centre = self._nearest_post(pos)
+        for _ in range(8):  # start inside a post: out to its surface, velocity mirrored
+            diff = pos - centre
+            if math.hypot(*diff) >= radius:
+                break
+            hit = True
+            if not diff.any():
+                ang = rng.uniform(-np.pi, np.pi)
+                diff = radius * np.array([math.cos(ang), math.sin(ang)])
+            else:
+                diff *= radius / math.hypot(*diff)
+            pos = centre + diff
+            while math.hypot(*(pos - centre)) < radius:
+                diff *= 1.01
+                pos = centre + diff
+            if vel.any():
+                vel = _mirror(vel, centre - pos)
+            centre = self._nearest_post(pos)
+        new = pos + vel
+        for _ in range(8):  # the move crosses a post: bounce, the rest of the move mirrored
+            if not (new - pos).any():
+                break
+            q = self.space.segment_query_first((float(pos[0]), float(pos[1])), (float(new[0]), float(new[1])),
+                                               size, pymunk.ShapeFilter())
+            if q is None or q.alpha <= 0.0:
+                break
+            hit = True
+            inter = pos + q.alpha * (new - pos)
+            centre = np.array([q.shape.offset.x, q.shape.offset.y])
+            rem = new - inter
+            to_centre = centre - inter
+            pos = inter - _EPS * to_centre / math.hypot(*to_centre)
+            rem = _mirror(rem, to_centre)
+            new = pos + rem
+            vel = math.hypot(*vel) * rem / max(math.hypot(*rem), 1e-300)
+        return new, vel, hit
 
     def place(self, index: int, x: float, y: float, *, vel=(0.0, 0.0)) -> None:
         """Move object ``index`` (trainer-style move)."""
         self.pos[index] = (x, y)
         self.vel[index] = vel
+
+
+def _mirror(vec: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """``vec`` with its component along ``normal`` reversed (rcssserver: rotate, x = -x, rotate back)."""
+    n = normal / math.hypot(*normal)
+    return vec - 2.0 * float(vec @ n) * n

@@ -10,17 +10,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .commands import CATCH, DASH, KICK, TURN, catch_reach, dash_accel, kick_accel, kickable, turn_amount
+from .commands import (CATCH, DASH, KICK, NONE, TACKLE, TURN, catch_reach, dash_accel, dash_cost, kick_accel,
+                       kickable, tackle_accel, tackle_fail_probability, turn_amount)
 from .constants import COUNT_MAX
 from .fastmath import clip
 from .fastmath import wrap_angle as _wrap
 from .field import BALL, N_OBJECTS, Field
 from .localization import localize_batch
 from .params import ServerParams, coerce_config, register_config_type
+from .player_types import TYPE_ASSIGNMENTS, PlayerParams, TypeArrays, assign_player_types, generate_player_types
 from .referee import Referee
 from .see_message import SeeBatch, see_full
 from .sense_body import COMMAND_COUNTERS, sense_body
 from .sensor import advance_see_counter, deg2rad, half_cone_rad
+from .stamina import recover_all, update_stamina
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
 
@@ -47,6 +50,7 @@ class MatchConfig:
     landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
     self_localization: bool = False  # observers localise from flags (needs landmarks) instead of exact pose
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
+    player_types: str = "helios"  # who gets which heterogeneous type: "helios", "random" or "default" (all 0)
 
     def __post_init__(self) -> None:
         if isinstance(self.params, dict):
@@ -60,6 +64,8 @@ class MatchConfig:
             raise ValueError("MatchConfig.team_names must be two non-empty strings")
         if self.self_localization and not self.landmarks:
             raise ValueError("MatchConfig.self_localization needs landmarks=True (flags to localise from)")
+        if self.player_types not in TYPE_ASSIGNMENTS:
+            raise ValueError(f"MatchConfig.player_types must be one of {TYPE_ASSIGNMENTS}, got {self.player_types!r}")
         if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
             raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
 
@@ -118,7 +124,16 @@ class Match:
         self.sensor_seed = int(self.rng.integers(2**63))
         self.sensor_rng = np.random.default_rng(self.sensor_seed)
         p = self.params
-        self.field = Field(p)
+        # the 18 heterogeneous types (rcssserver's generation rule, drawn from a stream of their own)
+        # and who plays which (the coach's choice, MatchConfig.player_types)
+        type_rng = np.random.default_rng(int(self.rng.integers(2**63)))
+        self.player_types = generate_player_types(p, PlayerParams(), seed=type_rng)
+        self.type_ids = assign_player_types(self.player_types, self.config.player_types, type_rng)
+        self.types = TypeArrays.build(self.player_types, self.type_ids)
+        self.field = Field(p, self.types)
+        self.energy = recover_all(p, self.types.effort_max)
+        self.field.stamina = self.energy.stamina
+        self.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles of tackle lockout left
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
         self.pair = TeamPair(self.teams)
@@ -254,6 +269,8 @@ class Match:
             self._kick_off(0 if event == "goal_r" else 1)
         if ref.cycle == p.half_cycles and p.nr_normal_halfs > 1:
             self._kick_off(1)
+            self.energy = recover_all(p, self.types.effort_max)  # Player::recoverAll at each half
+            f.stamina = self.energy.stamina
         if ref.set_play():
             ref.clear_opponents(f.pos)
         if self.done:
@@ -261,37 +278,63 @@ class Match:
         self._sense()
 
     def _execute(self, kind, power, direction, neck_moment) -> None:
-        p, f, rng = self.params, self.field, self.rng
+        """Execute one cycle's commands as rcssserver 19 does, then move the field and update stamina."""
+        p, f, rng, t, en = self.params, self.field, self.rng, self.types, self.energy
         # right team commands were decided in its mirrored frame: directions are relative to
         # the body, so they need no change; only the body itself is mirrored back.
+        kind = np.where(self.tackle_left > 0, NONE, kind)  # the tackle lockout: no body command
         accel = np.zeros((N_OBJECTS, 2))
         speed = np.hypot(f.vel[:, 0], f.vel[:, 1])
         turn = kind == TURN
         if turn.any():
-            f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng))
+            f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng,
+                                                            inertia_moment=t.inertia_moment[turn]))
         dash = kind == DASH
         if dash.any():
             # computed for everyone, kept for the dashers: cheaper than indexing the subsets
-            accel = np.where(dash[:, None], dash_accel(p, f.body, power, direction), 0.0)
-            f.stamina = np.where(dash, np.maximum(0.0, f.stamina - np.abs(power)), f.stamina)
-        f.stamina[1:] = np.minimum(p.stamina_max, f.stamina[1:] + p.stamina_inc_max)
+            accel = np.where(dash[:, None], dash_accel(p, f.body, power, direction, en.effort,
+                                                       dash_power_rate=t.dash_power_rate, stamina=en.stamina,
+                                                       extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE),
+                             0.0)
+            _, cost = dash_cost(p, power, en.stamina, t.extra_stamina)
+            en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
         neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
         f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))
         f.neck[BALL] = 0.0
         dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
-        for i in np.nonzero((kind == KICK) | (kind == CATCH))[0]:
-            reach_ok = dball[i - 1] <= catch_reach(p) if kind[i] == CATCH else kickable(p, dball[i - 1])
-            if not reach_ok:
-                continue
+        for i in np.nonzero((kind == KICK) | (kind == CATCH) | (kind == TACKLE))[0]:
             side = 0 if i < 12 else 1
-            if kind[i] == CATCH:
-                self.referee.goalie_catch(side, f.pos, f.vel, i)
-                self.caught = True
+            if kind[i] == TACKLE:
+                self._tackle(i, side, float(power[i]), accel)
                 continue
-            accel[BALL] += kick_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], power[i],
-                                      direction[i], rng)
+            if kind[i] == CATCH:
+                if dball[i - 1] <= catch_reach(p):
+                    self.referee.goalie_catch(side, f.pos, f.vel, i)
+                    self.caught = True
+                continue
+            if not kickable(p, dball[i - 1], kickable_margin=t.kickable_margin[i], player_size=t.player_size[i]):
+                continue
+            # the server sums the kicks of a cycle and clips the ball's acceleration once (Field.step)
+            accel[BALL] += kick_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], power[i], direction[i], rng,
+                                      kickable_margin=t.kickable_margin[i], kick_rand=t.kick_rand[i],
+                                      kick_power_rate=t.kick_power_rate[i], player_size=t.player_size[i],
+                                      clip_accel=False)
             self.referee.kicked(side)
-        f.step(accel, rng)
+        self.tackle_left = np.maximum(self.tackle_left - 1, 0)
+        f.step(accel, rng, play_on=self.referee.play_mode == "play_on")
+        update_stamina(p, en, t.stamina_inc_max, t.effort_min, t.effort_max)
+        f.stamina = en.stamina
+
+    def _tackle(self, i: int, side: int, angle_deg: float, accel: np.ndarray) -> None:
+        """Player ``i``'s tackle: the lockout, the success draw and the ball's push (rcssserver Player::tackle)."""
+        p, f = self.params, self.field
+        self.tackle_left[i] = p.tackle_cycles  # decremented at the end of each cycle: 9 locked cycles follow
+        prob = tackle_fail_probability(p, f.pos[i], f.body[i], f.pos[BALL])
+        if prob >= 1.0 or self.rng.random() >= 1.0 - prob:
+            return
+        accel[BALL] += tackle_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], angle_deg, prob, self.rng,
+                                    kick_rand=self.types.kick_rand[i])
+        self.referee.kicked(side)
 
     def _sense(self) -> None:
         """Counters, then a see for every observer whose counter reaches its period."""
@@ -315,7 +358,8 @@ class Match:
         f = self.field
         counters = dict(zip(COMMAND_COUNTERS, self.command_counts[index].tolist()))
         return sense_body(f.vel[index], float(f.body[index]), float(f.neck[index]), int(self.view_width[index]),
-                          float(f.stamina[index]), counters=counters, focus_dist=float(self.focus_dist[index]),
+                          float(self.energy.stamina[index]), effort=float(self.energy.effort[index]),
+                          capacity=float(self.energy.capacity[index]), counters=counters, focus_dist=float(self.focus_dist[index]),
                           focus_dir=float(self.focus_dir[index]),
                           collision="player" if f.collided[index] else "none")
 
@@ -359,5 +403,6 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
 
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
-_SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
+_SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])
+_SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)  # own frame of each side: the right team is mirrored
 

@@ -41,6 +41,7 @@ import numpy as np
 from .params import ServerParams, rcssserver_server_param
 
 __all__ = ["PlayerParams", "PlayerType", "PLAYER_TYPE_NAMES", "default_player_type", "generate_player_types",
+           "TypeArrays", "TYPE_ARRAY_FIELDS", "TYPE_ASSIGNMENTS", "assign_player_types",
            "player_type_from_mapping"]
 
 _EPS = 1.0e-10  # rcssserver's EPS in the real-speed check
@@ -282,3 +283,89 @@ def player_type_from_mapping(data: Mapping[str, Any], server: ServerParams | Map
     values = {**base, **{k: v for k, v in data.items()}}
     values["id"] = int(values["id"])
     return PlayerType(**{k: (v if k == "id" else float(v)) for k, v in values.items()})
+
+
+# --------------------------------------------------------------------------- types per player
+TYPE_ARRAY_FIELDS = ("player_speed_max", "stamina_inc_max", "player_decay", "inertia_moment", "dash_power_rate",
+                     "player_size", "kickable_margin", "kick_rand", "extra_stamina", "effort_max", "effort_min",
+                     "kick_power_rate", "foul_detect_probability", "catchable_area_l_stretch")
+TYPE_ASSIGNMENTS = ("helios", "random", "default")
+# the order in which a HELIOS coach hands out its fastest types (measured on the real game0, game1,
+# game7: the goalie keeps type 0, unum 11 gets the fastest, then 2, 3, 10, 9, 6, 4, 5, 7, 8)
+_HELIOS_PRIORITY = (11, 2, 3, 10, 9, 6, 4, 5, 7, 8)
+
+
+@dataclass(frozen=True)
+class TypeArrays:
+    """The type constants of every object as arrays (23,), object order ball, l1..l11, r1..r11.
+
+    ``ids`` (23,) the type id of each player (-1 for the ball, whose row holds type 0's values so
+    that whole-array formulas need no mask). Every other field is the :class:`PlayerType` field of
+    the same name (units as there: m, m/cycle, per cycle).
+    """
+
+    ids: np.ndarray
+    player_speed_max: np.ndarray
+    stamina_inc_max: np.ndarray
+    player_decay: np.ndarray
+    inertia_moment: np.ndarray
+    dash_power_rate: np.ndarray
+    player_size: np.ndarray
+    kickable_margin: np.ndarray
+    kick_rand: np.ndarray
+    extra_stamina: np.ndarray
+    effort_max: np.ndarray
+    effort_min: np.ndarray
+    kick_power_rate: np.ndarray
+    foul_detect_probability: np.ndarray
+    catchable_area_l_stretch: np.ndarray
+
+    @classmethod
+    def build(cls, types, ids) -> TypeArrays:
+        """From a list of :class:`PlayerType` (index = id) and the 22 players' type ids.
+
+        Raises ``ValueError`` for a wrong shape or an id with no type.
+        """
+        ids = np.asarray(ids)
+        if ids.shape != (22,):
+            raise ValueError(f"TypeArrays: need 22 player type ids, got shape {ids.shape}")
+        if not np.issubdtype(ids.dtype, np.integer) or ids.min() < 0 or ids.max() >= len(types):
+            raise ValueError(f"TypeArrays: player type ids must be integers in 0..{len(types) - 1}, "
+                             f"got {ids.tolist()}")
+        full = np.concatenate([[0], ids]).astype(np.int64)
+        kw = {name: np.array([float(getattr(types[t], name)) for t in full]) for name in TYPE_ARRAY_FIELDS}
+        full[0] = -1
+        return cls(ids=full, **kw)
+
+    @classmethod
+    def default(cls, server: ServerParams | Mapping[str, Any] | None = None) -> TypeArrays:
+        """Every player of type 0 (the server_param values)."""
+        return cls.build([default_player_type(server)], np.zeros(22, dtype=np.int64))
+
+
+def assign_player_types(types, how: str = "helios", rng: np.random.Generator | None = None) -> np.ndarray:
+    """The 22 players' type ids (l1..l11, r1..r11), as a team's coach would choose them.
+
+    ``"helios"``: the goalie (unum 1) keeps type 0; the ten fastest other types (by
+    ``real_speed_max``) go to unums 11, 2, 3, 10, 9, 6, 4, 5, 7, 8 in that order, each type once per
+    team (``pt_max`` 1), as the HELIOS coach did in the real game0/game1/game7. ``"random"``: the
+    goalie type 0, the others a random draw of distinct types from 1.. (``rng`` needed).
+    ``"default"``: every player type 0. Both teams get the same rule (different draws for random).
+    """
+    if how not in TYPE_ASSIGNMENTS:
+        raise ValueError(f"player type assignment must be one of {TYPE_ASSIGNMENTS}, got {how!r}")
+    ids = np.zeros(22, dtype=np.int64)
+    hetero = [t for t in types[1:]]
+    if how == "default" or len(hetero) < 10:
+        return ids
+    for side in range(2):
+        if how == "helios":
+            ranked = sorted(hetero, key=lambda t: (-t.real_speed_max(), t.id))[:10]
+            chosen = [t.id for t in ranked]
+        else:
+            if rng is None:
+                raise ValueError("assign_player_types('random') needs an rng")
+            chosen = [int(i) for i in rng.choice([t.id for t in hetero], size=10, replace=False)]
+        for unum, tid in zip(_HELIOS_PRIORITY, chosen):
+            ids[11 * side + unum - 1] = tid
+    return ids

@@ -9,15 +9,17 @@ velocity after acceleration and speed clipping), so a step is *within noise* whe
 error is at most ``rand * |v'| + 3e-4`` m (the log rounds positions to 1e-4 m; ``v'`` is the
 model's). A faithful model puts ~100 % of collision-free steps within noise.
 
-:func:`one_step` runs the project's own functions (``core.commands``: ``turn_amount``,
-``dash_accel``, ``kick_accel``, ``kickable``; ``core.field.Field.step``; the neck and stamina
-lines of ``core.match.Match._execute``) on per-player constants given as arrays
-(:class:`PlayerModel`). Those functions read a type's constants from one ``ServerParams``, so
-:func:`one_step` calls them once per player with ``dataclasses.replace``-d parameters; ``Field``
-takes per-object ``decay`` and ``speed_max`` arrays. ``--model project`` is today's model (every
-player type 0, effort 1); ``use_log_effort`` / ``use_log_types`` substitute the log's effort
-(the show's ``(s stamina effort recovery capacity)``) and the log's heterogeneous types (the
-rcg's ``player_type`` lines and each player's type in the show) to measure what each explains.
+:func:`one_step` runs the core's own functions (``core.commands``: ``turn_amount``,
+``dash_accel``/``dash_cost``, ``kick_accel``, ``kickable``, ``tackle_fail_probability``,
+``tackle_accel``; ``core.field.Field.step`` with its same-step collisions; ``core.stamina``) on
+per-player type constants (a ``core.player_types.TypeArrays``) and each player's effort.
+``--model faithful`` (the default) takes what the log tells of the state at ``t``: each player's
+heterogeneous type (the rcg's ``player_type`` lines and the show's type field), effort,
+recovery and capacity (the show's ``(s stamina effort recovery capacity)``), and whether a tackle
+succeeded (the state bits at ``t + 1``: the server's success draw is random); the tackle
+lockout is tracked from the tackles it executes. ``--model type0`` is a type-blind model (every
+player type 0, effort 1); ``use_log_effort`` / ``use_log_types`` substitute the log's values
+into it to measure what each explains.
 
 Frames: the server's global frame (metres, metres/cycle); angles in the log and reports are
 degrees, radians inside :func:`one_step` as in ``core``.
@@ -33,23 +35,26 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.commands import CATCH, DASH, KICK, NONE, TURN, Commands, dash_accel, kick_accel, kickable, turn_amount
+from ..core.commands import (CATCH, DASH, KICK, NONE, TACKLE, TURN, Commands, dash_accel, dash_cost, kick_accel,
+                             kickable, tackle_accel, tackle_fail_probability, turn_amount)
 from ..core.fastmath import clip
 from ..core.fastmath import wrap_angle as _wrap
 from ..core.field import BALL, N_OBJECTS, Field
 from ..core.params import ServerParams
+from ..core.player_types import TypeArrays, player_type_from_mapping
+from ..core.stamina import StaminaState, update_stamina
 from ..io.rcg import PLAYER_FIELDS, read_rcg
 from ..io.rcl import RclCommand, read_rcl
 from .game_dir import rcg_path, rcl_path
 
-__all__ = ["check_physics", "format_check_physics", "one_step", "OneStep", "PlayerModel", "project_model",
-           "log_model", "noise_bound", "kick_noise_bound", "ZeroNoise", "rcl_path", "MODELS", "TACKLE", "MOVE",
-           "ROUNDING"]
+__all__ = ["check_physics", "format_check_physics", "one_step", "OneStep", "noise_bound", "kick_noise_bound",
+           "tackle_noise_bound", "ZeroNoise", "rcl_path", "MODELS", "TACKLE", "MOVE", "ROUNDING", "frame_types"]
 
-MODELS = ("project",)
-TACKLE, MOVE = 5, 6  # body commands core.commands has no code for (the project ignores them)
+MODELS = ("faithful", "type0")
+MOVE = 6  # a body command core.commands has no code for (move is not allowed in play_on)
 ROUNDING = 3e-4  # [m] the log's rounding of positions (1e-4 at t and at t + 1) and velocities
 _BODY_DEG_TOL = 2e-3  # [deg] the log rounds angles to 1e-3 deg
+_STAMINA_TOL = 0.01  # the log prints stamina with 6 significant digits (8000 -> 7999.99)
 # rcssserver's PlayerState bits (types.h) in the show's state field
 _KICK, _KICK_FAULT, _CATCH, _CATCH_FAULT = 0x2, 0x4, 0x10, 0x20
 _BALL_COLLIDE, _PLAYER_COLLIDE, _TACKLE, _TACKLE_FAULT, _POST_COLLIDE = 0x400, 0x800, 0x1000, 0x2000, 0x10000
@@ -86,74 +91,20 @@ class ZeroNoise:
         return 0.0 if size is None else np.zeros(size)
 
 
-@dataclass(frozen=True)
-class PlayerModel:
-    """Per-player constants of the one-step model: arrays (22,), players l1..l11, r1..r11.
+def frame_types(player_types: list, players: np.ndarray, params: ServerParams, where: str = "") -> TypeArrays:
+    """The players' types of an rcg frame: its ``type`` column looked up in the header's ``player_type`` dicts.
 
-    ``dash_power_rate`` [m/cycle^2 per power unit], ``player_decay`` (velocity factor per cycle),
-    ``inertia_moment`` (turn divisor factor per m/cycle), ``kickable_margin`` [m], ``kick_rand``
-    (kick noise factor), ``player_speed_max`` [m/cycle], ``effort`` (dash factor, 0..1).
+    Absent players (NaN rows) and a log without ``player_type`` lines get type 0 (the server
+    params). ``where`` names the frame in the error for a type id the log does not define.
     """
-
-    dash_power_rate: np.ndarray
-    player_decay: np.ndarray
-    inertia_moment: np.ndarray
-    kickable_margin: np.ndarray
-    kick_rand: np.ndarray
-    player_speed_max: np.ndarray
-    effort: np.ndarray
-
-    _TYPE_FIELDS = ("dash_power_rate", "player_decay", "inertia_moment", "kickable_margin", "kick_rand",
-                    "player_speed_max")
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            a = np.asarray(getattr(self, f.name), dtype=np.float64)
-            if a.shape != (22,):
-                raise ValueError(f"PlayerModel.{f.name} must have shape (22,), got {a.shape}")
-            if not np.isfinite(a).all() or (a < 0).any():
-                raise ValueError(f"PlayerModel.{f.name} must be finite and >= 0")
-            object.__setattr__(self, f.name, a)
-
-    def params(self, base: ServerParams, i: int, cache: dict) -> ServerParams:
-        """``base`` with player ``i``'s (0..21) type constants, the way the core functions read them."""
-        key = tuple(float(getattr(self, n)[i]) for n in self._TYPE_FIELDS)
-        p = cache.get(key)
-        if p is None:
-            p = cache[key] = dataclasses.replace(base, **dict(zip(self._TYPE_FIELDS, key)))
-        return p
-
-
-def project_model(params: ServerParams) -> PlayerModel:
-    """Today's project: every player of type 0 (``params``' constants) with effort 1."""
-    full = np.ones(22)
-    return PlayerModel(dash_power_rate=full * params.dash_power_rate, player_decay=full * params.player_decay,
-                       inertia_moment=full * params.inertia_moment, kickable_margin=full * params.kickable_margin,
-                       kick_rand=full * params.kick_rand, player_speed_max=full * params.player_speed_max,
-                       effort=full)
-
-
-def log_model(base: PlayerModel, players: np.ndarray, player_types: list, *, use_log_effort: bool = False,
-              use_log_types: bool = False, where: str = "") -> PlayerModel:
-    """``base`` with the log's values substituted for the ones asked for.
-
-    Effort comes from ``players`` (22, F) of an rcg frame, types from its ``type`` column looked
-    up in ``player_types`` (the header's ``player_type`` dicts). Absent players (NaN rows) keep
-    ``base``'s values. ``where`` names the frame in errors.
-    """
-    kw = {}
     present = ~np.isnan(players[:, _F["x"]])
-    if use_log_effort:
-        eff = players[:, _F["effort"]]
-        kw["effort"] = np.where(present & np.isfinite(eff), eff, base.effort)
-    if use_log_types:
-        ids = np.where(present, players[:, _F["type"]], 0).astype(int)
-        if ids.max(initial=0) >= len(player_types):
-            raise ValueError(f"{where}: player type {ids.max()} but the log has {len(player_types)} player_type lines")
-        for name in PlayerModel._TYPE_FIELDS:
-            vals = np.array([float(player_types[t][name]) for t in ids])
-            kw[name] = np.where(present, vals, getattr(base, name))
-    return dataclasses.replace(base, **kw) if kw else base
+    if not player_types:
+        return TypeArrays.default(params)
+    ids = np.where(present, np.nan_to_num(players[:, _F["type"]]), 0).astype(np.int64)
+    if ids.max(initial=0) >= len(player_types) or ids.min(initial=0) < 0:
+        raise ValueError(f"{where}: player type {ids.max()} but the log has {len(player_types)} player_type lines")
+    types = [player_type_from_mapping(t, params) for t in player_types]
+    return TypeArrays.build(types, ids)
 
 
 @dataclass
@@ -172,6 +123,8 @@ class OneStep:
     stamina: np.ndarray
     vprime: np.ndarray
     collided: np.ndarray
+    energy: StaminaState | None = None  # stamina, effort, recovery, capacity after the update
+    tackle_noise: float = 0.0  # [m/cycle^2] the largest tackle noise on the ball this cycle
 
 
 def noise_bound(rand, vprime) -> np.ndarray:
@@ -184,44 +137,61 @@ def noise_bound(rand, vprime) -> np.ndarray:
     return np.asarray(rand) * np.hypot(vprime[..., 0], vprime[..., 1]) + ROUNDING
 
 
-def kick_noise_bound(params: ServerParams, kick_rand, player_pos, body, ball_pos, ball_vel, power) -> float:
+def kick_noise_bound(params: ServerParams, kick_rand, player_pos, body, ball_pos, ball_vel, power, *,
+                     kickable_margin=None, player_size=None) -> float:
     """Largest kick noise [m/cycle^2] of one kick: ``kick_rand * power / maxpower * (pos_rate + speed_rate)``.
 
     ``pos_rate = 0.5 + 0.25 * (dir_diff / pi + gap / kickable_margin)`` (``dir_diff`` [rad] the ball's
     angle from the body, ``gap`` [m] the distance between the surfaces), ``speed_rate = 0.5 + 0.5 *
-    |ball_vel| / (ball_speed_max * ball_decay)``; ``params.kickable_margin`` is the kicker's type's.
+    |ball_vel| / (ball_speed_max * ball_decay)``; the kicker's type's margin and size (default type 0).
     """
+    margin = params.kickable_margin if kickable_margin is None else kickable_margin
+    size = params.player_size if player_size is None else player_size
     rel = np.asarray(ball_pos, dtype=np.float64) - np.asarray(player_pos, dtype=np.float64)
-    gap = max(0.0, float(np.hypot(*rel)) - params.player_size - params.ball_size)
+    gap = max(0.0, float(np.hypot(*rel)) - size - params.ball_size)
     dir_diff = abs(float(_wrap(np.arctan2(rel[1], rel[0]) - body)))
-    pos_rate = 0.5 + 0.25 * (dir_diff / np.pi + gap / params.kickable_margin)
+    pos_rate = 0.5 + 0.25 * (dir_diff / np.pi + gap / margin)
     speed_rate = 0.5 + 0.5 * float(np.hypot(*ball_vel)) / (params.ball_speed_max * params.ball_decay)
-    power = float(clip(power, 0.0, params.maxpower))
-    return float(kick_rand) * power / params.maxpower * (pos_rate + speed_rate)
+    power = float(clip(power, params.minpower, params.maxpower))
+    return abs(float(kick_rand) * power / params.maxpower * (pos_rate + speed_rate))
 
 
-def one_step(params: ServerParams, model: PlayerModel, pos, vel, body, neck, stamina, commands: Commands,
-             *, field: Field | None = None) -> OneStep:
-    """One noise-free cycle of the project's physics from a given state with per-player constants.
+def tackle_noise_bound(params: ServerParams, kick_rand, fail_probability, ball_vel) -> float:
+    """Largest tackle noise [m/cycle^2]: ``kick_rand * tackle_rand_factor * (pos_rate + speed_rate)``."""
+    pos_rate = 0.5 + 0.5 * (1.0 - fail_probability)
+    speed_rate = 0.5 + 0.5 * float(np.hypot(*ball_vel)) / (params.ball_speed_max * params.ball_decay)
+    return float(kick_rand) * params.tackle_rand_factor * (pos_rate + speed_rate)
+
+
+def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, neck, energy: StaminaState,
+             commands: Commands, *, tackle_ok=None, foul=None, field: Field | None = None) -> OneStep:
+    """One noise-free cycle of the core's physics from a given state.
 
     Args:
-        params: server parameters (ball, limits, player_rand); type constants come from ``model``.
-        model: per-player constants (22,) (:class:`PlayerModel`).
+        params: server parameters; the players' type constants come from ``types``.
+        types: per-object type constants (:class:`~ss2d_env.core.player_types.TypeArrays`).
+        effort: (23,) effort of each player (the ball's entry is ignored).
         pos, vel: (23, 2) positions [m] and velocities [m/cycle] (object order ball, l1..l11, r1..r11).
         body, neck: (23,) body [rad, global] and neck [rad, relative to the body].
-        stamina: (23,) stamina (the ball's entry is ignored).
-        commands: the 22 players' commands (``kind`` DASH/TURN/KICK/CATCH or :data:`TACKLE`/:data:`MOVE`,
-            which the project does not model; ``power``, ``direction`` [deg]; ``neck`` moment [deg]).
+        energy: stamina, effort, recovery and capacity at ``t`` (updated copy returned in ``OneStep``).
+        commands: the 22 players' commands (``kind`` DASH/TURN/KICK/CATCH/TACKLE or :data:`MOVE`;
+            ``power``, ``direction`` [deg]; ``neck`` moment [deg]).
+        tackle_ok: (22,) whether each tackle succeeded (the server draws it); None: when the failure
+            probability is below 0.5.
+        foul: (22,) tackles sent with the foul flag (``(tackle dir on)``); None: none.
         field: a :class:`Field` to reuse (its state is overwritten); a new one if None.
 
-    The order is ``Match._execute``'s: turns (with the speed before the step), dashes, neck,
-    stamina, kicks of players within the kickable distance, then ``Field.step``.
+    The order is the server's: turns (the speed before the step), kicks and tackles on the
+    ball's state at ``t`` (pushes summed), dashes (effort, stamina + extra_stamina), the neck,
+    the move with same-step collisions (``Field.step``), then the stamina update.
     """
     zero = ZeroNoise()
-    f = field if field is not None else Field(params)
+    f = field if field is not None else Field(params, types)
+    f.set_types(types)
     pos, vel = np.asarray(pos, dtype=np.float64), np.asarray(vel, dtype=np.float64)
     body = np.array(body, dtype=np.float64)
-    stamina = np.array(stamina, dtype=np.float64)
+    en = energy.copy()
+    effort = np.asarray(effort, dtype=np.float64)
     kind = np.zeros(N_OBJECTS, dtype=np.int8)
     kind[1:] = commands.kind
     power, direction = np.zeros(N_OBJECTS), np.zeros(N_OBJECTS)
@@ -230,34 +200,54 @@ def one_step(params: ServerParams, model: PlayerModel, pos, vel, body, neck, sta
     neck_moment[1:] = commands.neck
     speed = np.hypot(vel[:, 0], vel[:, 1])
     accel = np.zeros((N_OBJECTS, 2))
-    cache: dict = {}
     body_before = body.copy()
+    t = types
+    tackle_bound = 0.0
     for i in np.nonzero(kind)[0]:
-        p = model.params(params, i - 1, cache)
         if kind[i] == TURN:
-            body[i] = _wrap(body[i] + turn_amount(p, power[i:i + 1], speed[i:i + 1], zero)[0])
-        elif kind[i] == DASH:
-            accel[i] = dash_accel(p, body_before[i:i + 1], power[i:i + 1], direction[i:i + 1],
-                                  model.effort[i - 1])[0]
-            stamina[i] = max(0.0, stamina[i] - abs(power[i]))
-    stamina[1:] = np.minimum(params.stamina_max, stamina[1:] + params.stamina_inc_max)
+            body[i] = _wrap(body[i] + turn_amount(params, power[i:i + 1], speed[i:i + 1], zero,
+                                                  inertia_moment=t.inertia_moment[i])[0])
+        elif kind[i] == KICK:
+            if kickable(params, float(np.hypot(*(pos[i] - pos[BALL]))), kickable_margin=t.kickable_margin[i],
+                        player_size=t.player_size[i]):
+                accel[BALL] += kick_accel(params, pos[i], body_before[i], pos[BALL], vel[BALL], power[i], direction[i],
+                                          zero, kickable_margin=t.kickable_margin[i], kick_rand=t.kick_rand[i],
+                                          kick_power_rate=t.kick_power_rate[i], player_size=t.player_size[i],
+                                          clip_accel=False)
+        elif kind[i] == TACKLE:
+            is_foul = bool(foul[i - 1]) if foul is not None else False
+            if is_foul:  # the foul exponent only while an opponent can kick the ball
+                opp = slice(12, 23) if i < 12 else slice(1, 12)
+                d = np.hypot(*(pos[opp] - pos[BALL]).T)
+                is_foul = bool((d <= t.player_size[opp] + params.ball_size + t.kickable_margin[opp]).any())
+            prob = tackle_fail_probability(params, pos[i], body_before[i], pos[BALL], foul=is_foul)
+            ok = (prob < 0.5) if tackle_ok is None else bool(tackle_ok[i - 1])
+            if ok and prob < 1.0:
+                accel[BALL] += tackle_accel(params, pos[i], body_before[i], pos[BALL], vel[BALL], power[i], prob, zero,
+                                            kick_rand=t.kick_rand[i])
+                tackle_bound += tackle_noise_bound(params, t.kick_rand[i], prob, vel[BALL])
+    dash = kind == DASH
+    if dash.any():
+        side = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]
+        a = dash_accel(params, body_before, power, direction, effort, dash_power_rate=t.dash_power_rate,
+                       stamina=en.stamina, extra_stamina=t.extra_stamina, y=pos[:, 1], side=side)
+        accel[dash] = a[dash]
+        _, cost = dash_cost(params, power, en.stamina, t.extra_stamina)
+        en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
     neck_deg = np.rad2deg(neck) + clip(neck_moment, params.minneckmoment, params.maxneckmoment)
     neck = np.deg2rad(clip(neck_deg, params.minneckang, params.maxneckang))
     neck[BALL] = 0.0
-    for i in np.nonzero(kind == KICK)[0]:
-        p = model.params(params, i - 1, cache)
-        if kickable(p, float(np.hypot(*(pos[i] - pos[BALL])))):
-            accel[BALL] += kick_accel(p, pos[i], body_before[i], pos[BALL], vel[BALL], power[i], direction[i], zero)
-    f.decay[1:] = model.player_decay
-    f.speed_max[1:] = model.player_speed_max
-    vprime = vel + accel
+    an = np.hypot(accel[:, 0], accel[:, 1])
+    clipped = accel * np.minimum(1.0, f.accel_max / np.maximum(an, 1e-300))[:, None]
+    vprime = np.where((an > 0)[:, None], vel + clipped, vel)
     sp = np.hypot(vprime[:, 0], vprime[:, 1])
-    over = sp > f.speed_max
+    over = (an > 0) & (sp > f.speed_max)
     vprime[over] *= (f.speed_max[over] / sp[over])[:, None]
     f.pos, f.vel, f.body, f.neck = pos.copy(), vel.copy(), body, neck
     f.step(accel, zero)
-    return OneStep(pos=f.pos.copy(), vel=f.vel.copy(), body=body, neck=neck, stamina=stamina, vprime=vprime,
-                   collided=f.collided.copy())
+    update_stamina(params, en, t.stamina_inc_max, t.effort_min, t.effort_max)
+    return OneStep(pos=f.pos.copy(), vel=f.vel.copy(), body=body, neck=neck, stamina=en.stamina, vprime=vprime,
+                   collided=f.collided.copy(), energy=en, tackle_noise=tackle_bound)
 
 
 def _numbers(cmd: RclCommand) -> list[float]:
@@ -291,6 +281,7 @@ class _Commands:
         self.absent = 0
         self.absent_examples: list[str] = []
         self.second_body = 0
+        self.last_foul = np.zeros(22, dtype=bool)
         matched = 0
         for item in read_rcl(path, tolerant=True, stats=self.stats):
             if not isinstance(item, RclCommand) or item.unum == 0:
@@ -315,6 +306,7 @@ class _Commands:
         """Commands (22,) acting on the frame of ``cycle``, and a (23,) mask of players with a malformed one."""
         cmds = Commands()
         bad = np.zeros(N_OBJECTS, dtype=bool)
+        self.last_foul = np.zeros(22, dtype=bool)  # tackles sent with the foul flag (on / true)
         for i, items in self.by_cycle.pop(cycle, {}).items():
             if not present[i]:
                 self.absent += len(items)
@@ -341,6 +333,8 @@ class _Commands:
                     continue
                 body_done = True
                 cmds.kind[i - 1] = _BODY[c.name]
+                if c.name == "tackle":
+                    self.last_foul[i - 1] = c.args.split()[-1] in ("on", "true")
                 cmds.power[i - 1] = vals[0]
                 if c.name in ("dash", "kick"):
                     cmds.direction[i - 1] = vals[1] if len(vals) > 1 else 0.0
@@ -369,6 +363,17 @@ class _Tally:
                 "ratio_mean": float(np.mean(e / b))}
 
 
+def _energy(players: np.ndarray, params: ServerParams) -> StaminaState:
+    """Stamina, effort, recovery and capacity (23,) of a frame's players (absent: full, the ball: full)."""
+    def col(name, default):
+        out = np.full(N_OBJECTS, float(default))
+        v = players[:, _F[name]]
+        out[1:] = np.where(np.isfinite(v), v, default)
+        return out
+    return StaminaState(stamina=col("stamina", params.stamina_max), effort=col("effort", params.effort_init),
+                        recovery=col("recovery", params.recover_init), capacity=col("capacity", params.stamina_capacity))
+
+
 def _state(fr) -> tuple:
     pos = np.zeros((N_OBJECTS, 2))
     vel = np.zeros((N_OBJECTS, 2))
@@ -381,7 +386,7 @@ def _state(fr) -> tuple:
     return pos, vel, body, neck, stamina
 
 
-def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = False, use_log_types: bool = False,
+def check_physics(game_dir, *, model: str = "faithful", use_log_effort: bool = False, use_log_types: bool = False,
                   max_frames: int | None = None) -> dict:
     """One-step replay of a real game folder (``raw/game.rcg[.gz]`` + ``raw/game.rcl[.gz]``): a JSON-able summary.
 
@@ -409,7 +414,8 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
         raise ValueError(f"{rcg}: no player_type lines: use_log_types (--use-log-types) needs them")
     params = header.params()
     commands = _Commands(rcl, tuple(header.teams))
-    base = project_model(params)
+    faithful = model == "faithful"
+    type0 = TypeArrays.default(params)
     field = Field(params)
     rand = np.full(N_OBJECTS, params.player_rand)
     rand[BALL] = params.ball_rand
@@ -420,8 +426,9 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
     turn_body = _Tally()
     neck_ok = neck_n = 0
     stam_err: list[float] = []
-    kick_cache: dict = {}
-    all_ok = n_trans = n_frames = excluded = 0
+    eff_err: list[float] = []
+    all_ok = n_trans = n_frames = excluded = locked_cmds = 0
+    locked_until = np.full(N_OBJECTS, -1, dtype=np.int64)  # last cycle of each player's tackle lockout
     prev = None
     for fr in frames:
         n_frames += 1
@@ -432,20 +439,31 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
             present = np.ones(N_OBJECTS, dtype=bool)
             present[1:] = ~np.isnan(prev.players[:, 0]) & ~np.isnan(fr.players[:, 0])
             cmds, bad = commands.for_cycle(prev.cycle, present)
-            pm = log_model(base, prev.players, header.player_types, use_log_effort=use_log_effort,
-                           use_log_types=use_log_types, where=f"{rcg}: frame {prev.frame}")
+            where = f"{rcg}: frame {prev.frame}"
+            truth = frame_types(header.player_types, prev.players, params, where)
+            types = truth if (faithful or use_log_types) else type0
+            energy = _energy(prev.players, params)
+            effort = energy.effort if (faithful or use_log_effort) else np.ones(N_OBJECTS)
+            state = np.where(present[1:], fr.players[:, _F["state"]], 0).astype(np.int64)
+            tackle_ok = (state & _TACKLE > 0) & (state & _TACKLE_FAULT == 0)
+            locked = locked_until[1:] >= prev.cycle
+            body_cmd = cmds.kind != NONE
+            locked_cmds += int((locked & body_cmd).sum())
+            cmds.kind[locked] = NONE  # the server ignores body commands during the tackle lockout
+            tackled = cmds.kind == TACKLE
+            locked_until[1:][tackled] = prev.cycle + params.tackle_cycles - 1
             pos0 = np.where(present[:, None], pos, _PARKED)  # absent players: apart, off the field
             vel0 = np.where(present[:, None], vel, 0.0)
-            out = one_step(params, pm, pos0, vel0, np.nan_to_num(body), np.nan_to_num(neck),
-                           np.nan_to_num(stamina), cmds, field=field)
+            out = one_step(params, types, effort, pos0, vel0, np.nan_to_num(body), np.nan_to_num(neck), energy, cmds,
+                           tackle_ok=tackle_ok, foul=commands.last_foul, field=field)
             tpos, tvel, tbody, tneck, tstam = _state(fr)
+            tenergy = _energy(fr.players, params)
             err = np.hypot(*(out.pos - tpos).T)
             bound = noise_bound(rand, out.vprime)
             ok = err <= bound
-            decay = np.concatenate([[params.ball_decay], pm.player_decay])
+            decay = np.concatenate([[params.ball_decay], types.player_decay[1:]])
             verr = np.hypot(*(out.vel - tvel).T)
             vbound = decay * (bound - ROUNDING) + ROUNDING
-            state = np.where(present[1:], fr.players[:, _F["state"]], 0).astype(np.int64)
             use = present.copy()
             use[1:] &= ~bad[1:]
             excluded += int(bad.sum())
@@ -461,9 +479,10 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
                 neck_n += 1
                 neck_ok += abs(math.degrees(out.neck[i] - tneck[i])) <= _BODY_DEG_TOL
                 stam_err.append(abs(out.stamina[i] - tstam[i]))
+                eff_err.append(abs(out.energy.effort[i] - tenergy.effort[i]))
             if (state & _BALL_COLLIDE).any():
                 bcat = "collision"
-            elif ((state & _TACKLE) & ~((state & _TACKLE_FAULT) >> 1)).any():
+            elif tackle_ok.any():
                 bcat = "tackled"
             elif ((state & _KICK) & ~((state & _KICK_FAULT) >> 1)).any():
                 bcat = "kicked"
@@ -471,12 +490,14 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
                 bcat = "caught"
             else:
                 bcat = "free"
-            if bcat == "kicked":  # the kick noise widens the ball's bound: the truth's types when logged
-                truth = log_model(base, prev.players, header.player_types, use_log_types=bool(header.player_types))
+            if bcat in ("kicked", "collision", "tackled"):  # kick/tackle noise widens the ball's bound
+                extra = out.tackle_noise
                 for i in np.nonzero((cmds.kind == KICK) & (state & _KICK > 0) & (state & _KICK_FAULT == 0))[0]:
-                    tp = truth.params(params, i, kick_cache)
-                    bound[BALL] += kick_noise_bound(tp, tp.kick_rand, pos[i + 1], body[i + 1], pos[BALL], vel[BALL],
-                                                    cmds.power[i])
+                    j = i + 1
+                    extra += kick_noise_bound(params, truth.kick_rand[j], pos[j], body[j], pos[BALL], vel[BALL],
+                                              cmds.power[i], kickable_margin=truth.kickable_margin[j],
+                                              player_size=truth.player_size[j])
+                bound[BALL] += extra
                 ok[BALL] = err[BALL] <= bound[BALL]
             ball[bcat].add(err[BALL], bound[BALL])
             all_ok += bool(ok[present].all())
@@ -508,7 +529,9 @@ def check_physics(game_dir, *, model: str = "project", use_log_effort: bool = Fa
         "body_after_turn": turn_body.summary(),
         "neck_exact": None if neck_n == 0 else neck_ok / neck_n,
         "stamina": {"n": len(stam_err), "err_mean": float(np.mean(stam_err)) if stam_err else None,
-                    "exact": float(np.mean(np.array(stam_err) <= 0.01)) if stam_err else None},
+                    "exact": float(np.mean(np.array(stam_err) <= _STAMINA_TOL)) if stam_err else None,
+                    "effort_exact": float(np.mean(np.array(eff_err) <= 1e-5)) if eff_err else None},
+        "body_commands_in_tackle_lockout": locked_cmds,
         "input": {"rcl_lines": st.get("lines", 0), "rcl_bad_lines": st.get("bad_lines", 0),
                   "rcl_bad_examples": st.get("first_bad", []),
                   "unknown_commands": commands.unknown, "unknown_examples": commands.unknown_examples,
