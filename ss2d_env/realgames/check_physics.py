@@ -125,6 +125,8 @@ class OneStep:
     collided: np.ndarray
     energy: StaminaState | None = None  # stamina, effort, recovery, capacity after the update
     tackle_noise: float = 0.0  # [m/cycle^2] the largest tackle noise on the ball this cycle
+    foul_tackles: np.ndarray | None = None  # (22,) successful tackles on a ball holder (no tackle lockout)
+    charged: np.ndarray | None = None  # (22,) ball holders charged by them (foul_cycles without commands)
 
 
 def noise_bound(rand, vprime) -> np.ndarray:
@@ -164,7 +166,7 @@ def tackle_noise_bound(params: ServerParams, kick_rand, fail_probability, ball_v
 
 
 def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, neck, energy: StaminaState,
-             commands: Commands, *, tackle_ok=None, foul=None, field: Field | None = None) -> OneStep:
+             commands: Commands, *, tackle_ok=None, foul=None, order=None, field: Field | None = None) -> OneStep:
     """One noise-free cycle of the core's physics from a given state.
 
     Args:
@@ -179,6 +181,9 @@ def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, ne
         tackle_ok: (22,) whether each tackle succeeded (the server draws it); None: when the failure
             probability is below 0.5.
         foul: (22,) tackles sent with the foul flag (``(tackle dir on)``); None: none.
+        order: (22,) the order in which the server received the body commands (kicks and tackles act
+            at once: a ball holder charged by a foul tackle loses a kick that arrives later); None:
+            the object order.
         field: a :class:`Field` to reuse (its state is overwritten); a new one if None.
 
     The order is the server's: turns (the speed before the step), kicks and tackles on the
@@ -203,7 +208,16 @@ def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, ne
     body_before = body.copy()
     t = types
     tackle_bound = 0.0
-    for i in np.nonzero(kind)[0]:
+    foul_tackles = np.zeros(22, dtype=bool)  # successful tackles against a ball holder: no lockout
+    charged = np.zeros(22, dtype=bool)  # the ball holders they charged (foul_cycles without commands)
+    idx = np.nonzero(kind)[0]
+    if order is not None:
+        idx = idx[np.argsort(np.asarray(order)[idx - 1], kind="stable")]
+    refused = np.zeros(N_OBJECTS, dtype=bool)
+    for i in idx:
+        if charged[i - 1]:
+            refused[i] = True  # charged by a foul tackle received earlier this cycle: command refused
+            continue
         if kind[i] == TURN:
             body[i] = _wrap(body[i] + turn_amount(params, power[i:i + 1], speed[i:i + 1], zero,
                                                   inertia_moment=t.inertia_moment[i])[0])
@@ -216,17 +230,23 @@ def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, ne
                                           clip_accel=False)
         elif kind[i] == TACKLE:
             is_foul = bool(foul[i - 1]) if foul is not None else False
+            holders = np.zeros(22, dtype=bool)
             if is_foul:  # the foul exponent only while an opponent can kick the ball
                 opp = slice(12, 23) if i < 12 else slice(1, 12)
                 d = np.hypot(*(pos[opp] - pos[BALL]).T)
-                is_foul = bool((d <= t.player_size[opp] + params.ball_size + t.kickable_margin[opp]).any())
+                kick_ok = d <= t.player_size[opp] + params.ball_size + t.kickable_margin[opp]
+                holders[opp.start - 1:opp.stop - 1] = kick_ok
+                is_foul = bool(kick_ok.any())
             prob = tackle_fail_probability(params, pos[i], body_before[i], pos[BALL], foul=is_foul)
             ok = (prob < 0.5) if tackle_ok is None else bool(tackle_ok[i - 1])
+            if ok and prob < 1.0 and is_foul:
+                foul_tackles[i - 1] = True
+                charged |= holders
             if ok and prob < 1.0:
                 accel[BALL] += tackle_accel(params, pos[i], body_before[i], pos[BALL], vel[BALL], power[i], prob, zero,
                                             kick_rand=t.kick_rand[i])
                 tackle_bound += tackle_noise_bound(params, t.kick_rand[i], prob, vel[BALL])
-    dash = kind == DASH
+    dash = (kind == DASH) & ~refused
     if dash.any():
         side = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]
         a = dash_accel(params, body_before, power, direction, effort, dash_power_rate=t.dash_power_rate,
@@ -247,7 +267,8 @@ def one_step(params: ServerParams, types: TypeArrays, effort, pos, vel, body, ne
     f.step(accel, zero)
     update_stamina(params, en, t.stamina_inc_max, t.effort_min, t.effort_max)
     return OneStep(pos=f.pos.copy(), vel=f.vel.copy(), body=body, neck=neck, stamina=en.stamina, vprime=vprime,
-                   collided=f.collided.copy(), energy=en, tackle_noise=tackle_bound)
+                   collided=f.collided.copy(), energy=en, tackle_noise=tackle_bound, foul_tackles=foul_tackles,
+                   charged=charged)
 
 
 def _numbers(cmd: RclCommand) -> list[float]:
@@ -307,6 +328,7 @@ class _Commands:
         cmds = Commands()
         bad = np.zeros(N_OBJECTS, dtype=bool)
         self.last_foul = np.zeros(22, dtype=bool)  # tackles sent with the foul flag (on / true)
+        self.last_order = np.full(22, np.inf)  # rcl line of each player's body command (the server's order)
         for i, items in self.by_cycle.pop(cycle, {}).items():
             if not present[i]:
                 self.absent += len(items)
@@ -333,6 +355,7 @@ class _Commands:
                     continue
                 body_done = True
                 cmds.kind[i - 1] = _BODY[c.name]
+                self.last_order[i - 1] = c.line
                 if c.name == "tackle":
                     self.last_foul[i - 1] = c.args.split()[-1] in ("on", "true")
                 cmds.power[i - 1] = vals[0]
@@ -347,10 +370,15 @@ class _Tally:
     def __init__(self) -> None:
         self.err: list[float] = []
         self.bound: list[float] = []
+        self.worst: list[tuple[float, str]] = []  # (error / bound, where) of the 5 worst steps outside noise
 
-    def add(self, err, bound) -> None:
+    def add(self, err, bound, where: str | None = None) -> None:
         self.err.extend(np.atleast_1d(err).tolist())
         self.bound.extend(np.atleast_1d(bound).tolist())
+        if where is not None and err > bound:
+            self.worst.append((float(err / bound), f"{where}: error {float(err):.4f} m, bound {float(bound):.4f} m"))
+            if len(self.worst) > 20:
+                self.worst = sorted(self.worst, reverse=True)[:5]
 
     def summary(self) -> dict:
         n = len(self.err)
@@ -360,7 +388,7 @@ class _Tally:
         return {"n": n, "within_noise": float(np.mean(e <= b)), "err_mean": float(e.mean()),
                 "err_median": float(np.median(e)), "err_p90": float(np.quantile(e, 0.9)), "err_max": float(e.max()),
                 "bound_mean": float(b.mean()), "noise_floor": float(np.mean(np.maximum(b - ROUNDING, 0.0)) / 2.0),
-                "ratio_mean": float(np.mean(e / b))}
+                "ratio_mean": float(np.mean(e / b)), "worst": [w for _, w in sorted(self.worst, reverse=True)[:5]]}
 
 
 def _energy(players: np.ndarray, params: ServerParams) -> StaminaState:
@@ -455,7 +483,10 @@ def check_physics(game_dir, *, model: str = "faithful", use_log_effort: bool = F
             pos0 = np.where(present[:, None], pos, _PARKED)  # absent players: apart, off the field
             vel0 = np.where(present[:, None], vel, 0.0)
             out = one_step(params, types, effort, pos0, vel0, np.nan_to_num(body), np.nan_to_num(neck), energy, cmds,
-                           tackle_ok=tackle_ok, foul=commands.last_foul, field=field)
+                           tackle_ok=tackle_ok, foul=commands.last_foul, order=commands.last_order, field=field)
+            locked_until[1:][out.foul_tackles] = -1
+            locked_until[1:][out.charged] = np.maximum(locked_until[1:][out.charged],
+                                                       prev.cycle + params.foul_cycles - 1)
             tpos, tvel, tbody, tneck, tstam = _state(fr)
             tenergy = _energy(fr.players, params)
             err = np.hypot(*(out.pos - tpos).T)
@@ -469,7 +500,7 @@ def check_physics(game_dir, *, model: str = "faithful", use_log_effort: bool = F
             excluded += int(bad.sum())
             for i in np.nonzero(use[1:])[0] + 1:
                 cat = "collision" if state[i - 1] & _COLLIDE else _KIND_NAME[int(cmds.kind[i - 1])]
-                players[cat].add(err[i], bound[i])
+                players[cat].add(err[i], bound[i], f"cycle {prev.cycle} {'lr'[(i - 1) // 11]}_{(i - 1) % 11 + 1}")
                 players_vel[cat].add(verr[i], vbound[i])
                 players_state[cat].add(max(err[i] / bound[i], verr[i] / vbound[i]), 1.0)
                 if cmds.kind[i - 1] == TURN and not state[i - 1] & _COLLIDE:
@@ -499,7 +530,7 @@ def check_physics(game_dir, *, model: str = "faithful", use_log_effort: bool = F
                                               player_size=truth.player_size[j])
                 bound[BALL] += extra
                 ok[BALL] = err[BALL] <= bound[BALL]
-            ball[bcat].add(err[BALL], bound[BALL])
+            ball[bcat].add(err[BALL], bound[BALL], f"cycle {prev.cycle} ball")
             all_ok += bool(ok[present].all())
         prev = fr
         if max_frames is not None and n_frames >= max_frames:
