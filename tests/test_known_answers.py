@@ -259,8 +259,6 @@ def test_dash_power_is_clipped_to_maxpower():
     np.testing.assert_allclose(a[0], (0.6, 0.0), atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: commands.dash_accel clips to minpower (-100), rcssserver 19 "
-                   "NormalizeDashPower clips to min_dash_power = 0 (DESIGN.md 4: no backward dash)")
 def test_negative_dash_power_gives_no_acceleration_in_v19():
     a = dash_accel(P, np.zeros(1), np.array([-100.0]), np.zeros(1))
     np.testing.assert_allclose(a[0], (0.0, 0.0), atol=1e-12)

@@ -21,7 +21,9 @@ def test_game_plays_and_obeys_limits():
             ball_path += disp[0]
         prev = m.field.pos.copy()
         modes.add(m.referee.play_mode)
-        assert np.hypot(*m.field.vel[1:].T).max() <= 1.05 * 1.1 * 0.4 + 1e-9
+        # each type's speed cap plus 10 % noise, times its decay (heterogeneous types)
+        cap = m.types.player_speed_max[1:] * 1.1 * m.types.player_decay[1:]
+        assert (np.hypot(*m.field.vel[1:].T) <= cap + 1e-9).all()
     # speed cap 1.05 plus at most 10% noise; ball cap 3.0 plus 5%
     assert max_player <= 1.05 * 1.1 + 1e-6 and max_ball <= 3.0 * 1.05 + 0.35
     assert "play_on" in modes and len(modes) >= 2

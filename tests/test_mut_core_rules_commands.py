@@ -45,11 +45,20 @@ def test_catch_reach_is_the_far_corner_of_the_catch_box():
 
 
 def test_dash_just_past_the_side_uses_the_back_branch():
-    # |dir| = 90.5: back - (back - side) * (1 - 0.5/90) = 0.4 + 0.3 * 0.5 / 90 = 0.4 + 1/600
-    a = dash_accel(P, np.zeros(1), np.array([100.0]), np.array([90.5]))
+    # |dir| = 90.5 (dash_angle_step 0: no rounding): back - (back - side) * (1 - 0.5/90) = 0.4 + 1/600
+    a = dash_accel(ServerParams(dash_angle_step=0.0), np.zeros(1), np.array([100.0]), np.array([90.5]))
     mag = 0.6 * (0.4 + 1.0 / 600.0)
     ang = np.deg2rad(90.5)
     np.testing.assert_allclose(a[0], (mag * np.cos(ang), mag * np.sin(ang)), atol=1e-13)
+
+
+def test_dash_direction_is_rounded_to_the_step_half_to_even():
+    # rcssserver leg.cpp: dash_angle_step * rint(dir / step); C rint rounds 90.5 to 90 (half to even)
+    a = dash_accel(P, np.zeros(1), np.array([100.0]), np.array([90.5]))
+    np.testing.assert_allclose(a[0], (0.0, 0.6 * 0.4), atol=1e-13)
+    a = dash_accel(P, np.zeros(1), np.array([100.0]), np.array([91.5]))  # -> 92
+    mag = 0.6 * (0.4 + 0.3 * 2.0 / 90.0)
+    np.testing.assert_allclose(a[0], (mag * np.cos(np.deg2rad(92.0)), mag * np.sin(np.deg2rad(92.0))), atol=1e-13)
 
 
 def test_dash_with_a_small_positive_power_goes_forward():

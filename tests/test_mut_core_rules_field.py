@@ -1,7 +1,8 @@
 """Known-answer tests for core/field.py (mutation-driven): rcssserver's movement model, SENSOR_NOTES 2.7.
 
 Per cycle: v = vel + accel, clipped to the object's speed max; noise polar(U(0, rand*|v|),
-U(-pi, pi)); pos += v; overlapping objects get v *= -0.1; then vel = v * decay.
+U(-pi, pi)); pos += v; vel *= decay; overlaps resolved in the same step (Stadium::collisions:
+both moved apart from the midpoint), colliding objects get vel *= -0.1.
 """
 
 from __future__ import annotations
@@ -21,11 +22,11 @@ QUIET = ServerParams(player_rand=0.0, ball_rand=0.0)  # no movement noise: motio
 
 @pytest.fixture(params=["kernel", "numpy"])
 def contact_path(request, monkeypatch):
-    """Run a test with the numba overlap kernel and with the numpy reference."""
+    """Run a test with the compiled collision resolution and with the Python reference."""
     if request.param == "numpy":
-        monkeypatch.setattr(field_mod.kernels, "AVAILABLE", False)
-    elif not field_mod.kernels.AVAILABLE:
-        pytest.skip("numba not installed: the numpy path is the only one")
+        monkeypatch.setattr(field_mod.collisions, "_resolve_compiled", None)
+    elif field_mod.collisions._resolve_compiled is None:
+        pytest.skip("numba not installed: the Python path is the only one")
     return request.param
 
 
@@ -69,8 +70,10 @@ def test_speed_is_clipped_to_each_objects_maximum(contact_path):
     f = Field(QUIET)
     _spread(f)
     accel = np.zeros((23, 2))
-    accel[BALL] = (4.0, 3.0)  # |v| 5 > 3 -> (2.4, 1.8)
-    accel[7] = (0.0, -2.0)  # |v| 2 > 1.05 -> (0, -1.05)
+    f.vel[BALL] = (1.6, 1.2)
+    accel[BALL] = (1.6, 1.2)  # |v| 4 > 3 -> (2.4, 1.8)
+    f.vel[7] = (0.0, -0.5)
+    accel[7] = (0.0, -1.0)  # |v| 1.5 > 1.05 -> (0, -1.05)
     accel[8] = (0.6, 0.0)  # under the max: unchanged
     p7, p8 = f.pos[7].copy(), f.pos[8].copy()
     f.step(accel, np.random.default_rng(0))
@@ -79,6 +82,27 @@ def test_speed_is_clipped_to_each_objects_maximum(contact_path):
     np.testing.assert_allclose(f.pos[7], p7 + (0.0, -1.05), atol=1e-9)
     np.testing.assert_allclose(f.vel[7], (0.0, -0.42), atol=1e-12)
     np.testing.assert_allclose(f.pos[8], p8 + (0.6, 0.0), atol=1e-9)
+
+
+def test_pushes_are_clipped_to_each_objects_accel_max(contact_path):
+    f = Field(QUIET)
+    _spread(f)
+    accel = np.zeros((23, 2))
+    accel[BALL] = (4.0, 3.0)  # |a| 5 > ball_accel_max 2.7 -> (2.16, 1.62), then |v| 2.7 < 3
+    accel[7] = (0.0, -2.0)  # |a| 2 > player_accel_max 1 -> (0, -1)
+    p7 = f.pos[7].copy()
+    f.step(accel, np.random.default_rng(0))
+    np.testing.assert_allclose(f.pos[BALL], (2.16, 1.62), atol=1e-9)
+    np.testing.assert_allclose(f.pos[7], p7 + (0.0, -1.0), atol=1e-9)
+
+
+def test_an_unpushed_object_keeps_a_speed_above_its_maximum(contact_path):
+    # MPObject::_inc clips the speed only when the object was pushed this cycle
+    f = Field(QUIET)
+    _spread(f)
+    f.vel[BALL] = (3.5, 0.0)
+    f.step(np.zeros((23, 2)), np.random.default_rng(0))
+    np.testing.assert_allclose(f.pos[BALL], (3.5, 0.0), atol=1e-9)
 
 
 def test_noise_is_polar_with_radius_up_to_rand_times_speed(contact_path):
@@ -110,13 +134,17 @@ def test_objects_overlapping_after_the_move_bounce_back(contact_path):
     f.place(2, 0.8, 10.0)
     f.step(np.zeros((23, 2)), np.random.default_rng(0))
     assert f.collided[1] and f.collided[2] and f.collided.sum() == 2
-    np.testing.assert_allclose(f.vel[1], (0.5 * -0.1 * 0.4, 0.0), atol=1e-12)
+    assert f.player_collided[1] and f.player_collided[2] and not f.ball_collided.any()
+    # same step: both from the midpoint 0.65 to 0.3 + EPS on each side
+    np.testing.assert_allclose(f.pos[1], (0.35, 10.0), atol=1e-9)
+    np.testing.assert_allclose(f.pos[2], (0.95, 10.0), atol=1e-9)
+    np.testing.assert_allclose(f.vel[1], (0.5 * 0.4 * -0.1, 0.0), atol=1e-12)
     np.testing.assert_allclose(f.vel[2], (0.0, 0.0), atol=1e-12)
 
 
-@pytest.mark.parametrize("gap, touching", [(0.385 * 1.00004, True), (0.385 * 1.0003, False)])
-def test_contact_distance_is_the_radii_sum_with_a_small_margin(contact_path, gap, touching):
-    # ball (0.085) and player (0.3): contact below 0.385 * 1.0001 after the move
+@pytest.mark.parametrize("gap, touching", [(0.385 - 1e-6, True), (0.385 + 1e-9, False)])
+def test_contact_distance_is_the_radii_sum(contact_path, gap, touching):
+    # ball (0.085) and player (0.3): the server's strict distance < 0.385 after the move
     f = Field(QUIET)
     _spread(f)
     f.place(BALL, 10.0, 0.0)
@@ -124,22 +152,28 @@ def test_contact_distance_is_the_radii_sum_with_a_small_margin(contact_path, gap
     f.vel[BALL] = 0.0
     f.step(np.zeros((23, 2)), np.random.default_rng(0))
     assert bool(f.collided[BALL]) is touching and bool(f.collided[4]) is touching
+    assert bool(f.ball_collided[4]) is touching
     assert f.collided.sum() == (2 if touching else 0)
 
 
-def test_an_overlap_is_pushed_apart_by_mass():
-    # ball (0.2 kg) overlapping a player (60 kg) by 0.085 m at rest: pymunk finds the contact at the start
-    # of the next step and splits the separation inversely to the masses, ball : player = 60 : 0.2
+def test_an_overlap_is_resolved_in_the_same_step_from_the_midpoint(contact_path):
+    # ball overlapping a player by 0.085 m at rest: in play_on both move from the midpoint 10.15 to
+    # (0.085 + 0.3) / 2 + EPS on each side, whatever their masses (rcssserver calcCollisionPos)
     f = Field(QUIET)
     _spread(f)
     f.place(BALL, 10.0, 0.0)
     f.place(4, 10.3, 0.0)
-    b0, p0 = f.pos[BALL].copy(), f.pos[4].copy()
-    for _ in range(2):
-        f.step(np.zeros((23, 2)), np.random.default_rng(0))
-    db, dp = b0[0] - f.pos[BALL][0], f.pos[4][0] - p0[0]
-    assert 0.07 < db <= 0.085 + 1e-9
-    assert dp / db == pytest.approx(0.2 / 60.0, rel=1e-2)
+    f.step(np.zeros((23, 2)), np.random.default_rng(0))
+    np.testing.assert_allclose(f.pos[BALL], (10.15 - 0.1925, 0.0), atol=1e-9)
+    np.testing.assert_allclose(f.pos[4], (10.15 + 0.1925, 0.0), atol=1e-9)
+    # outside play_on the ball stays and the player is put off it
+    g = Field(QUIET)
+    _spread(g)
+    g.place(BALL, 10.0, 0.0)
+    g.place(4, 10.3, 0.0)
+    g.step(np.zeros((23, 2)), np.random.default_rng(0), play_on=False)
+    np.testing.assert_allclose(g.pos[BALL], (10.0, 0.0), atol=1e-12)
+    np.testing.assert_allclose(g.pos[4], (10.385, 0.0), atol=1e-9)
 
 
 def test_goal_posts_are_four_small_static_circles():
@@ -148,12 +182,21 @@ def test_goal_posts_are_four_small_static_circles():
     assert len(posts) == 4
     assert all(s.radius == pytest.approx(0.06) for s in posts)
     centres = sorted((round(s.offset[0], 6), round(s.offset[1], 6)) for s in posts)
-    assert centres == [(-52.5, -7.07), (-52.5, 7.07), (52.5, -7.07), (52.5, 7.07)]
-    radii = sorted(s.radius for s in f.space.shapes if s.body is not f.space.static_body)
-    assert radii == [0.085] + [0.3] * 22
-    masses = sorted(b.mass for b in f.space.bodies)
-    assert masses == [0.2] + [60.0] * 22
-    assert tuple(f.space.gravity) == (0.0, 0.0) and f.space.damping == 1.0
+    # rcssserver nearestPost: (+-(52.5 - 0.06), +-(14.02 / 2 + 0.06))
+    assert centres == [(-52.44, -7.07), (-52.44, 7.07), (52.44, -7.07), (52.44, 7.07)]
+    assert f.size[BALL] == 0.085 and (f.size[1:] == 0.3).all()
+
+
+def test_a_ball_shot_at_a_post_bounces_back(contact_path):
+    f = Field(QUIET)
+    _spread(f)
+    # the ball 1 m in front of the post (52.44, 7.07) moving straight at it at 2 m/cycle: it meets the
+    # post's circle (radius 0.06 + 0.085) after 0.855 m and the remaining 1.145 m are mirrored back
+    f.place(BALL, 51.44, 7.07, vel=(2.0, 0.0))
+    f.step(np.zeros((23, 2)), np.random.default_rng(0))
+    assert f.post_collided[BALL]
+    np.testing.assert_allclose(f.pos[BALL], (52.44 - 0.145 - 1.145, 7.07), atol=1e-6)
+    np.testing.assert_allclose(f.vel[BALL], (-2.0 * 0.94, 0.0), atol=1e-9)
 
 
 def test_place_sets_position_and_velocity():

@@ -44,6 +44,7 @@ class Scripted(DecisionHook):
 def _match(orders=None, **config):
     hook = Scripted(orders)
     config.setdefault("params", QUIET)
+    config.setdefault("player_types", "default")  # the known answers are worked out for type 0
     return Match(MatchConfig(**config), seed=3, decision_hook=hook), hook
 
 
@@ -268,7 +269,10 @@ def test_normal_view_sees_every_second_cycle():
 def test_true_state_is_a_copy():
     m, _ = _match()
     s = m.true_state()
-    assert set(s) == {"cycle", "pos", "vel", "body", "neck", "view_width", "play_mode", "score"}
+    assert set(s) == {"cycle", "pos", "vel", "body", "neck", "view_width", "play_mode", "score", "stamina",
+                      "effort", "player_type_ids"}
+    assert s["player_type_ids"][0] == -1 and (s["player_type_ids"][1:] == 0).all()  # player_types "default"
+    assert (s["stamina"][1:] == 8000.0).all() and (s["effort"][1:] == 1.0).all()
     assert s["cycle"] == 0 and s["play_mode"] == "kick_off_l" and s["score"] == (0, 0)
     s["pos"][:] = 99.0
     s["view_width"][:] = 0

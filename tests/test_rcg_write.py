@@ -85,6 +85,7 @@ def _structure(lines: list[str], show_step: int = 1) -> dict:
 def _our_log(tmp_path, cycles=60, seed=3, **kw):
     ep = record_game(MatchConfig(max_cycles=cycles), seed=seed)
     path = tmp_path / "ours.rcg"
+    kw.setdefault("player_types", ep.meta["player_types"])  # as write_episode_rcg passes them
     n = write_rcg(path, episode_frames(ep), teams=("A", "B"), server_param=ep.meta["params"], **kw)
     assert n == cycles
     return ep, path
@@ -154,8 +155,13 @@ def test_values_match_the_server_defaults_and_our_params(tmp_path):
     assert [t["id"] for t in types] == list(range(18))
     assert types[0]["player_speed_max"] == 1.05 and types[0]["kickable_margin"] == 0.7
     assert len({t["player_decay"] for t in types}) == 18  # drawn types differ
+    # the episode's own heterogeneous types: the player_type lines and each player's type in every show
+    assert [t["player_decay"] for t in types] == pytest.approx([t["player_decay"] for t in ep.meta["player_types"]],
+                                                              rel=1e-5)  # the log prints 6 digits
+    ids = [str(i) for i in ep.meta["player_type_ids"]]
+    assert ids[0] == ids[11] == "0" and len(set(ids[1:11])) == 10  # goalies type 0, field players distinct
     shows = [_sexp(ln) for ln in lines if ln.startswith("(show ")]
-    assert all(e[1] == "0" for s in shows for e in s[3:])  # our players are type 0
+    assert all([e[1] for e in s[3:]] == ids for s in shows)
     assert {e[2] for s in shows for e in s[3:]} == {"0x1", "0x9"}
 
 

@@ -53,8 +53,11 @@ def _dir_rate(p: ServerParams, dir_deg: np.ndarray) -> np.ndarray:
 
 
 def dash_direction(p: ServerParams, dir_deg) -> np.ndarray:
-    """The dash direction the server uses [deg]: clipped to [min_dash_angle, max_dash_angle] and rounded
-    to a multiple of ``dash_angle_step`` (rcssserver 19 ``leg.cpp``; a step of 0 keeps any direction)."""
+    """The dash direction the server uses [deg].
+
+    Clipped to [min_dash_angle, max_dash_angle] and rounded to a multiple of ``dash_angle_step``
+    (rcssserver 19 ``leg.cpp``, C ``rint``: half to even; a step of 0 keeps any direction).
+    """
     d = clip(np.asarray(dir_deg, dtype=np.float64), p.min_dash_angle, p.max_dash_angle)
     if p.dash_angle_step > 1e-10:
         d = p.dash_angle_step * np.rint(d / p.dash_angle_step)
@@ -168,7 +171,7 @@ def kick_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, power, dir
 
 
 def tackle_fail_probability(p: ServerParams, player_pos, body, ball_pos, *, foul: bool = False) -> float:
-    """rcssserver's tackle failure probability ``(|x| / dist)^e + (|y| / tackle_width)^e``.
+    """Rcssserver's tackle failure probability ``(|x| / dist)^e + (|y| / tackle_width)^e``.
 
     ``(x, y)`` is the ball in the tackler's body frame [m]; ``dist`` is ``tackle_dist`` in front
     (x > 0) and ``tackle_back_dist`` behind (0 in v19: a tackle backwards always fails, returns
@@ -211,14 +214,18 @@ def tackle_accel(p: ServerParams, player_pos, body, ball_pos, ball_vel, angle_de
     return accel + (r * np.cos(th), r * np.sin(th))
 
 
-def kick_power_for(p: ServerParams, player_pos, body, ball_pos, ball_vel, target_vel):
-    """Kick (power, dir_deg relative to body) giving the ball ``target_vel`` if possible."""
+def kick_power_for(p: ServerParams, player_pos, body, ball_pos, ball_vel, target_vel, *, kickable_margin=None,
+                   kick_power_rate=None, player_size=None):
+    """Kick (power, dir_deg relative to body) giving the ball ``target_vel`` if possible (the kicker's type)."""
+    margin = p.kickable_margin if kickable_margin is None else kickable_margin
+    kpr = p.kick_power_rate if kick_power_rate is None else kick_power_rate
+    size = p.player_size if player_size is None else player_size
     need = np.asarray(target_vel, dtype=float) - np.asarray(ball_vel, dtype=float)
     rel = np.asarray(ball_pos) - np.asarray(player_pos)
     dist = float(np.hypot(*rel))
-    gap = max(0.0, dist - p.player_size - p.ball_size)
+    gap = max(0.0, dist - size - p.ball_size)
     dir_diff = abs(float(np.angle(np.exp(1j * (np.arctan2(rel[1], rel[0]) - body)))))
-    rate = p.kick_power_rate * (1.0 - 0.25 * dir_diff / np.pi - 0.25 * gap / p.kickable_margin)
+    rate = kpr * (1.0 - 0.25 * dir_diff / np.pi - 0.25 * gap / margin)
     power = min(p.maxpower, float(np.hypot(*need)) / max(rate, 1e-6))
     direction = np.rad2deg(np.angle(np.exp(1j * (np.arctan2(need[1], need[0]) - body))))
     return power, direction

@@ -10,8 +10,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .commands import (CATCH, DASH, KICK, NONE, TACKLE, TURN, catch_reach, dash_accel, dash_cost, kick_accel,
-                       kickable, tackle_accel, tackle_fail_probability, turn_amount)
+from .commands import (
+    CATCH,
+    DASH,
+    KICK,
+    NONE,
+    TACKLE,
+    TURN,
+    catch_reach,
+    dash_accel,
+    dash_cost,
+    kick_accel,
+    kickable,
+    tackle_accel,
+    tackle_fail_probability,
+    turn_amount,
+)
 from .constants import COUNT_MAX
 from .fastmath import clip
 from .fastmath import wrap_angle as _wrap
@@ -137,6 +151,7 @@ class Match:
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
         self.pair = TeamPair(self.teams)
+        self.pair.set_types(self.types)
         self.view_width = np.ones(N_OBJECTS, dtype=np.int64)  # normal (index 0 = ball unused)
         # the see counter runs before kick-off: random initial phase per player (SENSOR_NOTES 2.1)
         self.see_counter = self.rng.integers(0, 2, N_OBJECTS)
@@ -359,16 +374,23 @@ class Match:
         counters = dict(zip(COMMAND_COUNTERS, self.command_counts[index].tolist()))
         return sense_body(f.vel[index], float(f.body[index]), float(f.neck[index]), int(self.view_width[index]),
                           float(self.energy.stamina[index]), effort=float(self.energy.effort[index]),
-                          capacity=float(self.energy.capacity[index]), counters=counters, focus_dist=float(self.focus_dist[index]),
+                          capacity=float(self.energy.capacity[index]), counters=counters,
+                          focus_dist=float(self.focus_dist[index]),
                           focus_dir=float(self.focus_dir[index]),
                           collision="player" if f.collided[index] else "none")
 
     def true_state(self) -> dict:
-        """Copies of the true state (global frame): pos, vel [m, m/cycle], body, neck [rad]."""
+        """Copies of the true state (global frame): pos, vel [m, m/cycle], body, neck [rad].
+
+        Also ``view_width``, ``play_mode``, ``score``, ``stamina`` and ``effort`` (23,), and
+        ``player_type_ids`` (23,: -1 for the ball) of the heterogeneous types in play.
+        """
         f = self.field
         return {"cycle": self.cycle, "pos": f.pos.copy(), "vel": f.vel.copy(), "body": f.body.copy(),
                 "neck": f.neck.copy(), "view_width": self.view_width.copy(),
-                "play_mode": self.referee.play_mode, "score": tuple(self.referee.score)}
+                "play_mode": self.referee.play_mode, "score": tuple(self.referee.score),
+                "stamina": self.energy.stamina.copy(), "effort": self.energy.effort.copy(),
+                "player_type_ids": self.types.ids.copy()}
 
 
 def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, tracker: Tracker, due: np.ndarray,
@@ -403,6 +425,6 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
 
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
-_SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])
-_SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)  # own frame of each side: the right team is mirrored
+_SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
+_SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)
 

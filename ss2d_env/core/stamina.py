@@ -31,8 +31,12 @@ __all__ = ["StaminaState", "update_stamina", "recover_all"]
 
 @dataclass
 class StaminaState:
-    """Per-player stamina [0, stamina_max], effort [effort_min, effort_max], recovery [recover_min, 1],
-    capacity (stamina left to recover this half; unused when ``stamina_capacity`` < 0)."""
+    """Per-player stamina, effort, recovery and capacity arrays.
+
+    stamina [0, stamina_max], effort [effort_min, effort_max] of the type, recovery
+    [recover_min, 1], capacity (stamina left to recover this half; unused when
+    ``stamina_capacity`` < 0).
+    """
 
     stamina: np.ndarray
     effort: np.ndarray

@@ -40,6 +40,7 @@ _TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
 # which slot may take a numberless sighting at message column j (seen "p TeamX" players)
 _TEAM_OK = (_TEAM[None, :] == _TEAM[:, None]) & (_TEAM[:, None] >= 0)
 _PLAYER_SLOTS = _TEAM >= 0
+_HEAR_FAR = 20.0  # [m] librcsc: a player last seen 1 cycle ago takes a heard position beyond this
 
 
 def _team_shown(s) -> np.ndarray:
@@ -293,6 +294,40 @@ class Tracker:
                 choice = int(np.argmax(free))
                 slot[a, b] = choice
                 taken[a, choice] = True
+
+    def hear(self, observer_index: int, heard_pos: np.ndarray, heard_vel: np.ndarray | None = None) -> np.ndarray:
+        """Fold one cycle's heard teammate messages of one observer into its slots, as librcsc does.
+
+        ``heard_pos`` (23, 2) [m, global] the positions heard this cycle (NaN where nothing was
+        heard; the ball's row and the observer's own are ignored: the ball's heard rule is the
+        estimators'), ``heard_vel`` (23, 2) [m/cycle] or None. librcsc's
+        ``PlayerObject::updateByHear``: a heard position replaces the slot's position when the
+        player was last *seen* 2 or more cycles ago (``seen_pos_count >= 2``), or 1 cycle ago and
+        it is beyond 20 m; ``pos_count`` then becomes 1 (``seen_pos_count`` keeps counting
+        sightings only), so the next numberless sighting near it is associated with a gate
+        centred on the heard position. Call after :meth:`update` of the same cycle (librcsc
+        applies hearing after the see). Returns the (23,) mask of replaced slots.
+        """
+        r = int(self.rows(np.array([observer_index]))[0])
+        hp = np.asarray(heard_pos, dtype=np.float64)
+        heard = np.isfinite(hp).all(axis=1)
+        heard[0] = False
+        heard[observer_index] = False
+        if not heard.any():
+            return heard
+        me = self.pos[r, observer_index]
+        spc = self.counts[1, r]
+        far = np.hypot(hp[:, 0] - me[0], hp[:, 1] - me[1]) > _HEAR_FAR
+        ok = heard & ((spc >= 2) | ((spc > 0) & far))
+        self.pos[r, ok] = hp[ok]
+        self.counts[0, r, ok] = 1
+        self.dist_error[r, ok] = 0.0
+        if heard_vel is not None:
+            hv = np.asarray(heard_vel, dtype=np.float64)
+            v_ok = ok & np.isfinite(hv).all(axis=1)
+            self.vel[r, v_ok] = hv[v_ok]
+            self.counts[2, r, v_ok] = 1
+        return ok
 
     def known(self) -> np.ndarray:
         """(K, 23) True where the slot has ever been filled (pos_count < COUNT_MAX)."""

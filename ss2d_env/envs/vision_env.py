@@ -133,6 +133,9 @@ class SS2DVisionEnv(gym.Env):
     def _info(self, err: float | None = None) -> dict:
         state = self.match.true_state()
         info = {"true_state": state, "saw": bool(self.match.saw[self._agent])}
+        # what the server tells a player of its own team: (change_player_type unum type)
+        first = 1 if self._agent < 12 else 12
+        info["teammate_types"] = self.match.types.ids[first:first + 11].copy()
         if err is not None:
             info["weighted_error"] = err
         return info

@@ -104,6 +104,9 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
         "teams": [cfg.left_team, cfg.right_team], "team_names": list(cfg.team_names),
         "sensor_mode": cfg.sensor_mode, "landmarks": cfg.landmarks, "self_localization": cfg.self_localization,
         "params": dataclasses.asdict(cfg.params),
+        "player_type_assignment": cfg.player_types,
+        "player_types": [t.as_dict() for t in match.player_types],
+        "player_type_ids": [int(v) for v in match.type_ids],
         "final_score": list(match.referee.score),
     }
     return Episode(rec, meta)

@@ -27,7 +27,6 @@ degrees, radians inside :func:`one_step` as in ``core``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections import defaultdict
 from dataclasses import dataclass
@@ -35,8 +34,22 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.commands import (CATCH, DASH, KICK, NONE, TACKLE, TURN, Commands, dash_accel, dash_cost, kick_accel,
-                             kickable, tackle_accel, tackle_fail_probability, turn_amount)
+from ..core.commands import (
+    CATCH,
+    DASH,
+    KICK,
+    NONE,
+    TACKLE,
+    TURN,
+    Commands,
+    dash_accel,
+    dash_cost,
+    kick_accel,
+    kickable,
+    tackle_accel,
+    tackle_fail_probability,
+    turn_amount,
+)
 from ..core.fastmath import clip
 from ..core.fastmath import wrap_angle as _wrap
 from ..core.field import BALL, N_OBJECTS, Field
@@ -399,7 +412,8 @@ def _energy(players: np.ndarray, params: ServerParams) -> StaminaState:
         out[1:] = np.where(np.isfinite(v), v, default)
         return out
     return StaminaState(stamina=col("stamina", params.stamina_max), effort=col("effort", params.effort_init),
-                        recovery=col("recovery", params.recover_init), capacity=col("capacity", params.stamina_capacity))
+                        recovery=col("recovery", params.recover_init),
+                        capacity=col("capacity", params.stamina_capacity))
 
 
 def _state(fr) -> tuple:

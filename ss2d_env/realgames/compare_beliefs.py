@@ -147,7 +147,7 @@ def _hear_plan(game_dir: Path, names, hear: str | None) -> dict:
 
 def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, *, checkpoint_dir=None,
                     progress: bool = True, score_frames: tuple[int, int] | None = None,
-                    hear: str | None = None) -> dict:
+                    hear: str | None = None, hear_tracker: bool = True) -> dict:
     """Score estimators and the real belief on the real belief's rows; write summary.json etc.
 
     ``score_frames`` = (first, stop): score only those frames (e.g. the second half, for models
@@ -157,6 +157,9 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     anything is read or written). Statistics follow :mod:`ss2d_env.study.accuracy`'s rule for empty
     cells and non-finite errors; ``summary.json`` is strict JSON. ``hear``: ``"recorded"`` or
     ``"off"``; None (default) = recorded where the observer has a heard file, else off with a note.
+    ``hear_tracker``: the tracker hears too (librcsc: a heard position becomes the slot's position
+    with pos_count 1, the centre of the next association gate, ``Tracker.hear``); False keeps the
+    tracker sight-only (the estimators still get the heard fields), to measure what it brings.
     """
     game_dir, out = Path(game_dir), Path(out)
     check_output_dir(out, [game_dir])
@@ -208,6 +211,8 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             if heard is not None:
                 objs = feeds[name].frames.get(f, [])
                 h = (*heard.step(objs), any(o.index == 0 and o.item == "Pass" for o in objs))
+                if hear_tracker:
+                    tracker.hear(me, h[0], h[1])  # heard teammates centre the next association gates
             obs = Observation.from_arrays(f, me, tracker.pos[0], tracker.vel[0], tracker.body[0], tracker.counts[:, 0],
                                           tracker.seen[0], tracker.ident[0], saw=saw, view_width=width, face=face,
                                           dist_error=tracker.dist_error[0], heard=h)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..commands import CATCH, DASH, KICK, TURN, catch_reach, kick_power_for, kickable
+from ..commands import CATCH, DASH, KICK, TACKLE, TURN, catch_reach, kick_power_for
 from ..fastmath import clip
 from ..fastmath import wrap_angle as _wrap
 from ..params import ServerParams
@@ -91,6 +91,16 @@ class ScriptedTeam:
         self.style = style
         self.params = params
         self.home = np.asarray(style.formation, dtype=np.float64)
+        # the players' type constants (unum 1..11 -> index 0..10); type 0 until set_types
+        self.kickable_margin = np.full(11, params.kickable_margin)
+        self.kick_power_rate = np.full(11, params.kick_power_rate)
+        self.player_size = np.full(11, params.player_size)
+
+    def set_types(self, kickable_margin, kick_power_rate, player_size) -> None:
+        """The 11 players' kickable margins [m], kick power rates and sizes [m] (their types)."""
+        self.kickable_margin = np.asarray(kickable_margin, dtype=np.float64)
+        self.kick_power_rate = np.asarray(kick_power_rate, dtype=np.float64)
+        self.player_size = np.asarray(player_size, dtype=np.float64)
 
     def kickoff_positions(self) -> np.ndarray:
         """(11, 2) kick-off positions, own frame, all in the own half."""
@@ -142,7 +152,9 @@ class ScriptedTeam:
     def _kick_to(self, i: int, v: TeamView, target: np.ndarray, speed: float) -> tuple[float, float]:
         rel = target - v.ball_pos
         vel = rel / max(float(np.hypot(*rel)), 1e-6) * speed
-        return kick_power_for(self.params, v.mates_pos[i], v.mates_body[i], v.ball_pos, v.ball_vel, vel)
+        return kick_power_for(self.params, v.mates_pos[i], v.mates_body[i], v.ball_pos, v.ball_vel, vel,
+                              kickable_margin=self.kickable_margin[i], kick_power_rate=self.kick_power_rate[i],
+                              player_size=self.player_size[i])
 
 
 
@@ -168,6 +180,18 @@ class TeamPair:
         self.view_far = np.repeat([x.view_wide_beyond for x in st], 11)
         self._scan_sign = np.ones(22)
         self._not_goalie = np.arange(11)[None, :] != 0
+        p = self.params
+        self.kickable_area = np.full((2, 11), p.player_size + p.ball_size + p.kickable_margin)  # [m]
+        self.inertia_moment = np.full((2, 11), p.inertia_moment)
+
+    def set_types(self, types) -> None:
+        """Use the players' heterogeneous types (a ``core.player_types.TypeArrays``, object order)."""
+        p = self.params
+        for side, team in enumerate(self.teams):
+            rows = slice(1 + 11 * side, 12 + 11 * side)
+            team.set_types(types.kickable_margin[rows], types.kick_power_rate[rows], types.player_size[rows])
+        self.kickable_area = (types.player_size[1:] + p.ball_size + types.kickable_margin[1:]).reshape(2, 11)
+        self.inertia_moment = types.inertia_moment[1:].reshape(2, 11)
 
     def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
         """Formation targets (2, 11, 2) shifted with the ball (own frames)."""
@@ -229,17 +253,20 @@ class TeamPair:
         tol = np.where(dist_t < 3.0, 60.0, 20.0)
         turn = (np.abs(err) > tol) & (dist_t > 0.8)
         kind[turn] = TURN
-        power = np.where(turn, clip(err * (1.0 + p.inertia_moment * speed), -180.0, 180.0), power)
+        power = np.where(turn, clip(err * (1.0 + self.inertia_moment * speed), -180.0, 180.0), power)
         power[(dist_t <= 0.8) & ~turn] = 0.0
         direction = np.zeros((2, 11))
-        can = kickable(p, dball)
+        can = dball <= self.kickable_area
+        if restart_side is None:
+            self._tackles(kind, power, direction, can, ball_pos, mates_pos, mates_body, opp_pos, dball)
         # the goalie catches within its catchable area (1.2 m x 1 m in front, ~1.3 m reach)
         in_box = (ball_pos[:, 0] < -36.0) & (np.abs(ball_pos[:, 1]) < 20.0)
         can[:, 0] |= in_box & (dball[:, 0] <= catch_reach(p))
         if restart_side is not None:
             can[1 - restart_side] = False
             can[restart_side] = False
-            can[restart_side, taker] = taker_may_kick and kickable(p, dball[restart_side, taker])
+            reach = self.kickable_area[restart_side, taker]
+            can[restart_side, taker] = taker_may_kick and dball[restart_side, taker] <= reach
         for side, i in zip(*np.nonzero(can)):
             view = TeamView(ball_pos[side], ball_vel[side], mates_pos[side], mates_vel[side],
                             mates_body[side], opp_pos[side])
@@ -251,6 +278,33 @@ class TeamPair:
             kind[side, i] = KICK
             power[side, i], direction[side, i] = self.teams[side].kick_command(int(i), view, rng)
         return kind, power, direction
+
+    def _tackles(self, kind, power, direction, can, ball_pos, mates_pos, mates_body, opp_pos, dball) -> None:
+        """Tackle when an opponent can kick the ball, we cannot, and the tackle would succeed 90 % of the time.
+
+        Failure probability rcssserver's ``(x / tackle_dist)^6 + (|y| / tackle_width)^6`` of the ball
+        in the body frame (ball ahead only); the tackle aims at the opponent goal (power = the
+        angle relative to the body, protocol >= 12). Goalies never tackle.
+        """
+        p = self.params
+        opp_ball = np.hypot(*(opp_pos - ball_pos[:, None, :]).transpose(2, 0, 1))  # (2, 11)
+        opp_has = (opp_ball <= p.player_size + p.ball_size + p.kickable_margin).any(axis=1)
+        if not opp_has.any():
+            return
+        rel = ball_pos[:, None, :] - mates_pos
+        c, s = np.cos(mates_body), np.sin(mates_body)
+        x = rel[..., 0] * c + rel[..., 1] * s
+        y = -rel[..., 0] * s + rel[..., 1] * c
+        with np.errstate(divide="ignore"):
+            fail = np.where(x > 0.0, (x / p.tackle_dist) ** p.tackle_exponent
+                            + (np.abs(y) / p.tackle_width) ** p.tackle_exponent, np.inf)
+        go = opp_has[:, None] & ~can & (fail < 0.1) & self._not_goalie & (dball < p.tackle_dist + 0.5)
+        if not go.any():
+            return
+        to_goal = np.arctan2(-mates_pos[..., 1], 52.5 - mates_pos[..., 0])
+        kind[go] = TACKLE
+        power[go] = np.rad2deg(_wrap(to_goal - mates_body))[go]
+        direction[go] = 0.0
 
     def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
                       see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
