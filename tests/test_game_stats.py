@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import gc
+import json
 import math
 import weakref
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -225,3 +227,46 @@ def test_simulated_statistics_small_games():
             acc.add(frame)
         acc.end_game()
     assert acc.result() == pytest.approx(left, nan_ok=True)
+
+
+def load_calibration():
+    """benchmarks/calibration.py as a module (it is a script, not part of the package)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "calibration.py"
+    spec = importlib.util.spec_from_file_location("calibration_script", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_calibration_moved_lines():
+    cal = load_calibration()
+    real = {"game1": {"disp_p50": 0.35, "goals": 10.0}, "game0": {"disp_p50": 0.39, "goals": 6.0}}
+    before = {"sim a v b": {"disp_p50": 0.30, "goals": 8.0}, "sim a v b l": {"disp_p50": 0.30, "goals": 2.0}}
+    after = {**real, "sim a v b": {"disp_p50": 0.34, "goals": 8.5}, "sim a v b l": {"disp_p50": 0.25, "goals": 5.0}}
+    lines = cal.moved(before, after)
+    assert lines[2:] == [
+        "| sim a v b | disp_p50 | 0.3 | 0.34 | +13% | 0.37 | no |",  # goals +6 %: not listed
+        "| sim a v b l | disp_p50 | 0.3 | 0.25 | -17% | 0.37 | yes |",
+        "| sim a v b l | goals | 2 | 5 | +150% | 4 | no |",  # one team: half the real games' goals
+    ]
+
+
+def test_calibration_script_smoke(tmp_path):
+    cal = load_calibration()
+    out = tmp_path / "cal.md"
+    cal.main(["--games", "1", "--cycles", "60", "--no-real", "--out", str(out), "--label", "smoke"])
+    data = json.loads(out.with_suffix(".json").read_text())
+    assert set(data["rows"]) == {f"sim {a} v {b}{s}" for a, b in cal.MATCHES for s in ("", " l", " r")}
+    assert out.read_text().startswith("Simulation code: smoke; 1 games x 60 cycles")
+    assert "| statistic | sim possession v pressing |" in out.read_text()
+    # a baseline whose play_on was twice as high: listed as moved by -50 %
+    base = {"rows": {k: {**v, "play_on": 2 * v["play_on"]} for k, v in data["rows"].items()}}
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    cal.main(["--games", "1", "--cycles", "60", "--no-real", "--out", str(out), "--baseline",
+              str(tmp_path / "base.json")])
+    moved_rows = [line for line in out.read_text().splitlines() if "| play_on |" in line and "-50%" in line]
+    assert len(moved_rows) == 6
+    with pytest.raises(FileNotFoundError, match="nothere.json"):
+        cal.main(["--no-real", "--out", str(out), "--baseline", str(tmp_path / "nothere.json")])
