@@ -80,11 +80,15 @@ class Observation:
     def from_match(cls, match, agent: int) -> Observation:
         """The observation of object ``agent`` (1..22) in a running ``ss2d_env.core.match.Match`` now."""
         tr, row = match.tracker, agent - 1
+        heard = None
+        if getattr(match.config, "communication", False):
+            au = match.audio
+            heard = (au.heard_pos[agent], au.heard_vel[agent], au.heard_count[agent], au.heard_from[agent], False)
         return cls.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
                                tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
                                view_width=int(match.view_width[agent]),
                                face=float(match.field.body[agent] + match.field.neck[agent]),
-                               dist_error=tr.dist_error[row])
+                               dist_error=tr.dist_error[row], heard=heard)
 
 
 @dataclass

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .audio import AudioChannel, ball_velocity_changed
 from .commands import (
     CATCH,
     DASH,
@@ -65,6 +66,7 @@ class MatchConfig:
     self_localization: bool = False  # observers localise from flags (needs landmarks) instead of exact pose
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
     player_types: str = "helios"  # who gets which heterogeneous type: "helios", "random" or "default" (all 0)
+    communication: bool = True  # teammates say and hear (helios-base's messages, rcssserver 19's hear rules)
 
     def __post_init__(self) -> None:
         if isinstance(self.params, dict):
@@ -159,6 +161,10 @@ class Match:
         self.focus_dir = np.zeros(N_OBJECTS)
         self.observers = np.arange(1, N_OBJECTS)
         self.tracker = Tracker(p, self.observers)
+        # hearing: its own random stream (the server's pick among several speakers), drawn whether or not
+        # communication is on, so that the game itself does not depend on the switch
+        self.audio = AudioChannel(p, np.random.default_rng(int(self.rng.integers(2**63))))
+        self._prev_ball_vel = np.zeros(2)
         self.self_estimate = np.full((N_OBJECTS, 2), np.nan)  # localised own positions (option)
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
         self.last_see_cycle = np.full(N_OBJECTS, -COUNT_MAX, dtype=np.int64)  # cycle of each observer's latest see
@@ -347,6 +353,8 @@ class Match:
         prob = tackle_fail_probability(p, f.pos[i], f.body[i], f.pos[BALL])
         if prob >= 1.0 or self.rng.random() >= 1.0 - prob:
             return
+        if self.referee.play_mode in _NO_TACKLE_PUSH:  # the server: a success, but no push in these modes
+            return
         accel[BALL] += tackle_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], angle_deg, prob, self.rng,
                                     kick_rand=self.types.kick_rand[i])
         self.referee.kicked(side)
@@ -364,6 +372,12 @@ class Match:
             landmarks=self.config.landmarks, self_localization=self.config.self_localization)
         if ok is not None:
             self.self_estimate[ok] = est[ok]
+        changed = ball_velocity_changed(self._prev_ball_vel, f.vel[BALL], self.params.ball_decay)
+        self._prev_ball_vel = f.vel[BALL].copy()
+        if self.config.communication:
+            # after the sees, as librcsc applies hearing: last cycle's says heard, this cycle's said
+            self.audio.step(self.tracker, self.referee.cycle, self.referee.play_mode == "play_on", f.pos, f.vel,
+                            f.body, self.energy.stamina, changed)
         if self.hook is not None:
             self.hook.after_sense(self)
 
@@ -426,5 +440,6 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
 _SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
+_NO_TACKLE_PUSH = frozenset({"before_kick_off", "time_over", "other"})  # of PLAY_MODES (Player::tackle)
 _SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)
 

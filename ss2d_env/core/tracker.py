@@ -308,25 +308,37 @@ class Tracker:
         centred on the heard position. Call after :meth:`update` of the same cycle (librcsc
         applies hearing after the see). Returns the (23,) mask of replaced slots.
         """
-        r = int(self.rows(np.array([observer_index]))[0])
+        return self.hear_many(np.array([observer_index]), np.asarray(heard_pos, dtype=np.float64)[None],
+                              None if heard_vel is None else np.asarray(heard_vel, dtype=np.float64)[None])[0]
+
+    def hear_many(self, observer_index: np.ndarray, heard_pos: np.ndarray, heard_vel: np.ndarray | None = None
+                  ) -> np.ndarray:
+        """:meth:`hear` for several observers at once: ``heard_pos`` (M, 23, 2), ``heard_vel`` (M, 23, 2) or None.
+
+        Returns the (M, 23) mask of replaced slots.
+        """
+        obs = np.asarray(observer_index, dtype=np.int64)
+        r = self.rows(obs)
         hp = np.asarray(heard_pos, dtype=np.float64)
-        heard = np.isfinite(hp).all(axis=1)
-        heard[0] = False
-        heard[observer_index] = False
+        heard = np.isfinite(hp).all(axis=2)
+        heard[:, 0] = False
+        heard[np.arange(len(obs)), obs] = False
         if not heard.any():
             return heard
-        me = self.pos[r, observer_index]
-        spc = self.counts[1, r]
-        far = np.hypot(hp[:, 0] - me[0], hp[:, 1] - me[1]) > _HEAR_FAR
+        me = self.pos[r, obs]  # (M, 2) the observers' own positions
+        spc = self.counts[1][r]
+        far = np.hypot(hp[..., 0] - me[:, None, 0], hp[..., 1] - me[:, None, 1]) > _HEAR_FAR
         ok = heard & ((spc >= 2) | ((spc > 0) & far))
-        self.pos[r, ok] = hp[ok]
-        self.counts[0, r, ok] = 1
-        self.dist_error[r, ok] = 0.0
+        rr, jj = np.nonzero(ok)
+        row = r[rr]
+        self.pos[row, jj] = hp[rr, jj]
+        self.counts[0, row, jj] = 1
+        self.dist_error[row, jj] = 0.0
         if heard_vel is not None:
-            hv = np.asarray(heard_vel, dtype=np.float64)
-            v_ok = ok & np.isfinite(hv).all(axis=1)
-            self.vel[r, v_ok] = hv[v_ok]
-            self.counts[2, r, v_ok] = 1
+            hv = np.asarray(heard_vel, dtype=np.float64)[rr, jj]
+            v_ok = np.isfinite(hv).all(axis=1)
+            self.vel[row[v_ok], jj[v_ok]] = hv[v_ok]
+            self.counts[2, row[v_ok], jj[v_ok]] = 1
         return ok
 
     def known(self) -> np.ndarray:

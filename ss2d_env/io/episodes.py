@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.audio import AudioChannel, ball_velocity_changed
 from ..core.match import Match, MatchConfig, sense_and_track
 from ..core.params import ServerParams
 from ..core.referee import PLAY_MODES
@@ -45,6 +46,9 @@ EPISODE_VERSION = 1
 # array name -> shape after the leading cycle axis (T+1)
 _ARRAYS = {"pos": (23, 2), "vel": (23, 2), "body": (23,), "neck": (23,), "view_width": (23,), "focus": (23, 2),
            "saw": (23,), "play_mode": (), "score": (2,)}
+# present when the game was played with communication (meta "communication": true): whom each
+# listener heard each cycle (object index of the speaker, -1 none), so the replay hears the same
+_HEARING_ARRAYS = {"heard_speaker": (23,)}
 _FINITE = ("pos", "vel", "body", "neck", "focus")  # float arrays that must hold no NaN or inf
 _SIDECAR_KEYS = {"format": str, "version": int, "cycles": int, "sensor_seed": int, "params": dict}
 _HASH_KEY = "npz_sha256"  # written by write_episode, checked and dropped by read_episode
@@ -79,6 +83,9 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
            "neck": np.zeros(shape), "view_width": np.zeros(shape, np.int8), "focus": np.zeros(shape + (2,)),
            "saw": np.zeros(shape, bool), "play_mode": np.zeros(t_total + 1, np.int8),
            "score": np.zeros((t_total + 1, 2), np.int16)}
+    talk = match.config.communication
+    if talk:
+        rec["heard_speaker"] = np.full(shape, -1, np.int8)
 
     def snap(t: int) -> None:
         f = match.field
@@ -88,6 +95,8 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
         rec["saw"][t] = match.saw
         rec["play_mode"][t] = PLAY_MODES.index(match.referee.play_mode)
         rec["score"][t] = match.referee.score
+        if talk:
+            rec["heard_speaker"][t] = match.audio.heard_speaker
 
     snap(0)
     for t in range(1, t_total + 1):
@@ -104,6 +113,7 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
         "teams": [cfg.left_team, cfg.right_team], "team_names": list(cfg.team_names),
         "sensor_mode": cfg.sensor_mode, "landmarks": cfg.landmarks, "self_localization": cfg.self_localization,
         "params": dataclasses.asdict(cfg.params),
+        "communication": cfg.communication,
         "player_type_assignment": cfg.player_types,
         "player_types": [t.as_dict() for t in match.player_types],
         "player_type_ids": [int(v) for v in match.type_ids],
@@ -182,9 +192,14 @@ def _check_hash(path: Path, meta: dict, data: bytes) -> None:
 
 def _check_shapes(path: Path, meta: dict, shapes: dict) -> None:
     n = meta["cycles"] + 1
-    for name, tail in _ARRAYS.items():
+    expected = dict(_ARRAYS)
+    if meta.get("communication"):
+        expected.update(_HEARING_ARRAYS)
+    for name, tail in expected.items():
         if name not in shapes:
-            raise ValueError(f"{path}: episode lacks the array {name!r}")
+            raise ValueError(f"{path}: episode lacks the array {name!r}"
+                             + (" (the sidecar says the game was played with communication)"
+                                if name in _HEARING_ARRAYS else ""))
         if tuple(shapes[name]) != (n, *tail):
             raise ValueError(f"{path}: array {name!r} has shape {tuple(shapes[name])}, expected {(n, *tail)} "
                              f"(the sidecar says {meta['cycles']} cycles)")
@@ -242,7 +257,7 @@ def check_episode(path: str | os.PathLike[str]) -> dict:
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as zf:
             members = set(zf.namelist())
-            for name in _ARRAYS:
+            for name in (*_ARRAYS, *_HEARING_ARRAYS):
                 if f"{name}.npy" in members:
                     with zf.open(f"{name}.npy") as fh:
                         version = np.lib.format.read_magic(fh)
@@ -289,11 +304,31 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
            "counts": np.zeros((n, 4, k, 23), np.int32), "seen": np.zeros((n, k, 23), bool),
            "ident": np.zeros((n, k, 23), bool), "dist_error": np.zeros((n, k, 23))}
     gaussian = meta.get("sensor_mode") == "gaussian"
+    audio = None
+    if meta.get("communication") and "heard_speaker" in a:
+        # the live match's hearing, with the server's recorded picks (the says follow from the
+        # replayed world models; the stamina they append is not recorded and has no effect on them)
+        audio = AudioChannel(params, np.random.default_rng(0))
+        for name, shape in (("heard_pos", (n, k, 23, 2)), ("heard_vel", (n, k, 23, 2))):
+            out[name] = np.full(shape, np.nan)
+        out["heard_count"] = np.zeros((n, k, 23), np.int64)
+        out["heard_from"] = np.zeros((n, k, 23), np.int64)
+    prev_ball_vel = np.zeros(2)
     for t in range(n):
         sense_and_track(params, rng, tracker, a["saw"][t], a["pos"][t], a["vel"][t], a["body"][t], a["neck"][t],
                         a["view_width"][t].astype(np.int64), a["focus"][t, :, 0], a["focus"][t, :, 1],
                         gaussian=gaussian, landmarks=bool(meta.get("landmarks", False)),
                         self_localization=bool(meta.get("self_localization", False)))
+        if audio is not None:
+            changed = ball_velocity_changed(prev_ball_vel, a["vel"][t, 0], params.ball_decay)
+            audio.step(tracker, t, PLAY_MODES[int(a["play_mode"][t])] == "play_on", a["pos"][t], a["vel"][t],
+                       a["body"][t], np.full(23, params.stamina_max), changed,
+                       choices=a["heard_speaker"][t].astype(np.int64))
+            out["heard_pos"][t] = audio.heard_pos[observers]
+            out["heard_vel"][t] = audio.heard_vel[observers]
+            out["heard_count"][t] = audio.heard_count[observers]
+            out["heard_from"][t] = audio.heard_from[observers]
+        prev_ball_vel = a["vel"][t, 0]
         out["pos"][t] = tracker.pos[rows]
         out["vel"][t] = tracker.vel[rows]
         out["body"][t] = tracker.body[rows]

@@ -23,27 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from ss2d_env.core import say_messages as sm
-from ss2d_env.core.constants import COUNT_MAX, object_index
+from ss2d_env.core.constants import COUNT_MAX
+from ss2d_env.core.heard_items import HeardObject, heard_objects
 
 from .check_hear import read_heard
 from .game_dir import parse_observer
 
 __all__ = ["HeardObject", "HeardFeed", "HeardInput", "heard_feed", "heard_objects"]
-
-
-@dataclass(frozen=True)
-class HeardObject:
-    """One heard object: ``index`` (0..22), ``pos`` [m] and ``vel`` [m/cycle] (or None) global, ``body`` [deg] or None.
-
-    ``sender`` is the speaker's object index (1..22); ``item`` the message type's class name.
-    """
-
-    index: int
-    pos: tuple[float, float]
-    vel: tuple[float, float] | None
-    body: float | None
-    sender: int
-    item: str
 
 
 @dataclass
@@ -58,49 +44,6 @@ class HeardFeed:
 
     frames: dict[int, list[HeardObject]]
     counts: dict = field(default_factory=dict)
-
-
-def _player(u: int, mine: str, other: str) -> int:
-    return object_index(mine, u) if u <= 11 else object_index(other, u - 11)
-
-
-def heard_objects(item, side: str, sender: int) -> list[HeardObject]:
-    """The objects one decoded item (in the speaker's team frame) tells of, in the global frame.
-
-    ``side`` is the speaker's (= the listener's) side ``"l"``/``"r"``, ``sender`` its uniform
-    number (1..11). Items without a position (stamina, intercept, lines ...) give ``[]``.
-    """
-    g = sm.to_global(item, side)
-    other = "r" if side == "l" else "l"
-    who = object_index(side, sender)
-    name = type(item).__name__
-
-    def obj(index, pos, vel=None, body=None):
-        return HeardObject(index, tuple(map(float, pos)), None if vel is None else tuple(map(float, vel)),
-                           None if body is None else float(body), who, name)
-
-    goalie = object_index(other, 1)
-    if isinstance(g, sm.Players):
-        return [obj(_player(u, side, other), p) for u, p in g.players]
-    if isinstance(g, sm.Self):
-        return [obj(who, g.pos, body=g.body)]
-    if isinstance(g, sm.Teammate):
-        return [obj(object_index(side, g.unum), g.pos, body=g.body)]
-    if isinstance(g, sm.Opponent):
-        return [obj(object_index(other, g.unum), g.pos, body=g.body)]
-    if isinstance(g, sm.Goalie):
-        return [obj(goalie, g.pos, body=g.body)]
-    if isinstance(g, sm.GoalieAndPlayer):
-        return [obj(goalie, g.goalie_pos, body=g.goalie_body), obj(_player(g.unum, side, other), g.player_pos)]
-    if isinstance(g, sm.Ball):
-        return [obj(0, g.pos, g.vel)]
-    if isinstance(g, sm.Pass):
-        return [obj(0, g.ball_pos, g.ball_vel)]
-    if isinstance(g, sm.BallPlayer):
-        return [obj(0, g.ball_pos, g.ball_vel), obj(_player(g.unum, side, other), g.player_pos, body=g.body)]
-    if isinstance(g, sm.BallGoalie):
-        return [obj(0, g.ball_pos, g.ball_vel), obj(goalie, g.goalie_pos, body=g.goalie_body)]
-    return []
 
 
 def heard_feed(path: str | Path, listener: str) -> HeardFeed:

@@ -72,11 +72,16 @@ def observations(episode: Episode, observer: int, rep: dict | None = None, k: in
         rep = replay_observations(episode, [observer])
         k = 0
     for t in range(len(a["pos"])):
+        heard = None
+        if "heard_pos" in rep:
+            heard = (rep["heard_pos"][t, k], rep["heard_vel"][t, k], rep["heard_count"][t, k],
+                     rep["heard_from"][t, k], False)
         yield t, Observation.from_arrays(
             t, observer, rep["pos"][t, k], rep["vel"][t, k], rep["body"][t, k], rep["counts"][t, :, k],
             rep["seen"][t, k], rep["ident"][t, k], saw=bool(a["saw"][t, observer]),
             view_width=int(a["view_width"][t, observer]),
-            face=float(a["body"][t, observer] + a["neck"][t, observer]), dist_error=rep["dist_error"][t, k])
+            face=float(a["body"][t, observer] + a["neck"][t, observer]), dist_error=rep["dist_error"][t, k],
+            heard=heard)
 
 
 def evaluate_episode(episode: Episode, estimators: dict[str, Estimator], observers: list[int],

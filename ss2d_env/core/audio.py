@@ -1,0 +1,168 @@
+"""The match's audio channel: teammates' says delivered by rcssserver 19's hear rules, into the world models.
+
+One cycle of hearing (:meth:`AudioChannel.step`, called after the cycle's sees by
+``core.match.Match`` and by the replay of recorded games, ``io.episodes``):
+
+1. **Deliver** the says posted last cycle (``core.hear``'s rules): a listener caches the messages
+   of its teammates (the scripted teams' ears are off for opponents, as helios-base's) said
+   within ``audio_cut_dist`` (50 m) of it, positions of the say's state; it hears the one of the
+   teammate it attends to (``attentionto``) if that one spoke in range, else one picked uniformly
+   at random (hear capacity ``hear_max`` = ``hear_inc`` = ``hear_decay`` = 1: one teammate
+   message per cycle). A recorded choice can replace the draw (``choices``).
+2. **Decode** each delivered message once (``core.say_messages.decode_say``, librcsc's formats)
+   into heard objects in the global frame (``core.heard_items``); items about the listener itself
+   are ignored, as librcsc ignores them.
+3. **Into the world models**: ``Tracker.hear`` (a heard player's position replaces a slot not
+   seen for 2 cycles, pos_count 1) and the per-listener heard arrays the Observation carries
+   (:attr:`heard_pos`, :attr:`heard_vel`, :attr:`heard_count`, :attr:`heard_from`).
+4. **Say**: each team's :class:`~.teams.talk.TeamTalk` decides this cycle's says and attention
+   from its players' world models; they are delivered next cycle.
+
+Arrays are indexed by object (0 ball .. 22), listeners by object index too (row 0 unused).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import say_messages as sm
+from .constants import COUNT_MAX
+from .hear import HearRules
+from .heard_items import heard_objects
+from .teams.talk import TeamTalk
+
+__all__ = ["AudioChannel", "ball_velocity_changed", "NO_SPEAKER"]
+
+NO_SPEAKER = -1
+_N = 23
+
+
+def ball_velocity_changed(prev_vel, vel, ball_decay: float) -> bool:
+    """The helios-base "ball velocity changed" test [m/cycle].
+
+    Faster by 0.1, slower than half the decayed speed, or turned by more than 20 deg.
+    """
+    ps, cs = float(np.hypot(*prev_vel)), float(np.hypot(*vel))
+    if cs > ps + 0.1:
+        return True
+    if ps > 0.5 and cs < ps * ball_decay * 0.5:
+        return True
+    if ps > 0.5 and cs > 0.0:
+        a = np.degrees(np.arctan2(vel[1], vel[0]) - np.arctan2(prev_vel[1], prev_vel[0]))
+        return abs((a + 180.0) % 360.0 - 180.0) > 20.0
+    return False
+
+
+class AudioChannel:
+    """Says of one cycle, delivered and decoded the next (see the module docstring)."""
+
+    def __init__(self, params, rng: np.random.Generator, rules: HearRules | None = None) -> None:
+        self.params = params
+        self.rules = rules if rules is not None else HearRules()
+        self.rng = rng
+        self.talk = (TeamTalk(0, params), TeamTalk(1, params))
+        self.pending: list[tuple[int, str]] = []
+        self.pending_pos = np.zeros((_N, 2))
+        self.attention = np.full(_N, NO_SPEAKER, dtype=np.int64)
+        self.heard_pos = np.full((_N, _N, 2), np.nan)  # (listener, object, 2) heard this cycle
+        self.heard_vel = np.full((_N, _N, 2), np.nan)
+        self.heard_count = np.full((_N, _N), COUNT_MAX, dtype=np.int64)
+        self.heard_from = np.full((_N, _N), NO_SPEAKER, dtype=np.int64)
+        self.heard_speaker = np.full(_N, NO_SPEAKER, dtype=np.int64)  # whom each listener heard this cycle
+        self.said = 0  # messages said so far
+        self.delivered = 0  # teammate messages delivered so far
+
+    def deliver(self, choices: np.ndarray | None = None) -> np.ndarray:
+        """Which speaker each listener hears this cycle (23,), by the rules (or the recorded ``choices``).
+
+        Per team: the attended speaker if it spoke within range, else one of the in-range
+        speakers drawn uniformly (one ``rng.random()`` per listener that has to choose, in object
+        order), else none.
+        """
+        heard = np.full(_N, NO_SPEAKER, dtype=np.int64)
+        if not self.pending:
+            return heard
+        spk = np.array([s for s, _ in self.pending], dtype=np.int64)
+        cut2 = self.rules.audio_cut_dist ** 2
+        for lo in (1, 12):
+            mine = spk[(spk >= lo) & (spk < lo + 11)]
+            if len(mine) == 0:
+                continue
+            listeners = np.arange(lo, lo + 11)
+            d = self.pending_pos[listeners][:, None, :] - self.pending_pos[mine][None, :, :]
+            near = ((d * d).sum(axis=2) <= cut2) & (listeners[:, None] != mine[None, :])
+            n = near.sum(axis=1)
+            if not n.any():
+                continue
+            if choices is not None:
+                got = n > 0
+                heard[listeners[got]] = choices[listeners[got]]
+                continue
+            focused = (near & (mine[None, :] == self.attention[listeners][:, None])).any(axis=1)
+            pick = np.zeros(11, dtype=np.int64)  # the index among the in-range speakers
+            draw = (n > 1) & ~focused
+            if draw.any():
+                pick[draw] = np.minimum((self.rng.random(int(draw.sum())) * n[draw]).astype(np.int64), n[draw] - 1)
+            rank = np.cumsum(near, axis=1) - 1  # rank of each in-range speaker in its row
+            chosen = near & (rank == pick[:, None])
+            col = np.argmax(chosen, axis=1)
+            who = np.where(focused, self.attention[listeners], mine[col])
+            heard[listeners[n > 0]] = who[n > 0]
+        return heard
+
+    def step(self, tracker, cycle: int, play_on: bool, pos, vel, body, stamina, ball_changed: bool,
+             choices: np.ndarray | None = None) -> None:
+        """One cycle of hearing then saying (module docstring), after the cycle's sees reached ``tracker``.
+
+        ``tracker`` holds the 22 players' slots; ``pos``/``vel``/``body``/``stamina`` the true
+        state (23, ...) now [m, m/cycle, rad]; ``ball_changed`` whether the ball's velocity just
+        changed (``ball_velocity_changed``); ``choices`` (23,) recorded speakers to replay.
+        """
+        heard = self.deliver(choices)
+        self.heard_speaker = heard
+        self.heard_pos[:] = np.nan
+        self.heard_vel[:] = np.nan
+        self.heard_from[:] = NO_SPEAKER
+        np.minimum(self.heard_count + 1, COUNT_MAX, out=self.heard_count)
+        got = heard >= 0
+        if got.any():
+            texts = dict(self.pending)
+            for s in np.unique(heard[got]):
+                lis = np.nonzero(heard == s)[0]
+                objs = self._objects(int(s), texts.get(int(s), ""))
+                if not objs:
+                    continue
+                idx = np.array([o.index for o in objs])
+                opos = np.array([o.pos for o in objs], dtype=np.float64)
+                ovel = np.array([o.vel if o.vel is not None else (np.nan, np.nan) for o in objs], dtype=np.float64)
+                li, oi = np.repeat(lis, len(idx)), np.tile(np.arange(len(idx)), len(lis))
+                keep = idx[oi] != li  # an item about the listener itself is ignored
+                li, oi = li[keep], oi[keep]
+                self.heard_pos[li, idx[oi]] = opos[oi]
+                self.heard_vel[li, idx[oi]] = ovel[oi]
+                self.heard_from[li, idx[oi]] = s
+                self.heard_count[li, idx[oi]] = 0
+            self.delivered += int(got.sum())
+            lis = np.nonzero(got)[0]
+            tracker.hear_many(lis, self.heard_pos[lis], self.heard_vel[lis])
+        says, att = [], np.full(_N, NO_SPEAKER, dtype=np.int64)
+        for t in self.talk:
+            s, a = t.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
+            says += s
+            att[1 + 11 * t.side: 12 + 11 * t.side] = a
+        self.pending = says
+        self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
+        self.attention = att
+        self.said += len(says)
+
+    @staticmethod
+    def _objects(speaker: int, text: str) -> list:
+        side, unum = ("l", speaker) if speaker <= 11 else ("r", speaker - 11)
+        try:
+            items = sm.decode_say(text, sender=unum)
+        except sm.SayDecodeError as exc:  # librcsc keeps the items before a bad one
+            items = exc.items
+        out = []
+        for it in items:
+            out.extend(heard_objects(it, side, unum))
+        return out
