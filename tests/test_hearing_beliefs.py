@@ -267,6 +267,9 @@ def slice_runs(tmp_path_factory):
         d = tmp_path_factory.mktemp(f"cb_{hear}")
         out[hear] = compare_beliefs(SLICE, ["l_9", "r_1"], ["helios", "last_seen"], d, progress=False, hear=hear)
         out[hear + "_dir"] = d
+    d = tmp_path_factory.mktemp("cb_sight_tracker")
+    out["sight_tracker"] = compare_beliefs(SLICE, ["l_9", "r_1"], ["helios", "last_seen"], d, progress=False,
+                                           hear="recorded", hear_tracker=False)
     return out
 
 
@@ -277,9 +280,21 @@ def test_compare_beliefs_hearing_closes_the_gap(slice_runs):
     for b in ("1", "2", "3", "6-10"):
         assert rec["players"]["pos_count"][b]["helios"]["mean"] < 0.9 * off["players"]["pos_count"][b]["helios"]["mean"]
         assert rec["agreement"]["helios"][b]["within_1m"] > off["agreement"]["helios"][b]["within_1m"] + 0.05
-    # last_seen does not hear: the same either way
+    # last_seen does not hear by itself: with a sight-only tracker it is the same either way ...
+    sight = slice_runs["sight_tracker"]
     for b in rec["players"]["pos_count"]:
-        assert rec["players"]["pos_count"][b]["last_seen"] == off["players"]["pos_count"][b]["last_seen"]
+        assert sight["players"]["pos_count"][b]["last_seen"] == off["players"]["pos_count"][b]["last_seen"]
+    # ... and the hearing tracker (heard positions in its slots, librcsc's rule) helps it where heard
+    for b in ("1", "2", "3", "6-10"):
+        assert rec["players"]["pos_count"][b]["last_seen"]["mean"] < off["players"]["pos_count"][b]["last_seen"]["mean"]
+
+
+def test_the_hearing_tracker_beats_the_sight_only_one(slice_runs):
+    rec, sight = slice_runs["recorded"], slice_runs["sight_tracker"]
+    # the heard positions centre the association gates: numberless sightings keep their identity
+    for b in ("0", "1", "2"):
+        assert rec["players"]["pos_count"][b]["helios"]["mean"] < sight["players"]["pos_count"][b]["helios"]["mean"]
+        assert rec["agreement"]["helios"][b]["within_1m"] >= sight["agreement"]["helios"][b]["within_1m"]
 
 
 def test_compare_beliefs_agreement_and_roles(slice_runs):
