@@ -48,7 +48,7 @@ def test_same_seed_same_game():
 
 
 def test_pos_count_grows_when_unseen_and_resets_when_seen():
-    m = Match(MatchConfig(max_cycles=200), seed=0)
+    m = Match(MatchConfig(max_cycles=200, communication=False), seed=0)  # sight only (hearing: test_match_hearing)
     for _ in range(50):
         before = m.tracker.pos_count.copy()
         m.step()

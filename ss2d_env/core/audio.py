@@ -15,7 +15,7 @@ One cycle of hearing (:meth:`AudioChannel.step`, called after the cycle's sees b
 3. **Into the world models**: ``Tracker.hear`` (a heard player's position replaces a slot not
    seen for 2 cycles, pos_count 1) and the per-listener heard arrays the Observation carries
    (:attr:`heard_pos`, :attr:`heard_vel`, :attr:`heard_count`, :attr:`heard_from`).
-4. **Say**: each team's :class:`~.teams.talk.TeamTalk` decides this cycle's says and attention
+4. **Say**: :class:`~.teams.talk.Talk` decides each team's this cycle's says and attention
    from its players' world models; they are delivered next cycle.
 
 Arrays are indexed by object (0 ball .. 22), listeners by object index too (row 0 unused).
@@ -29,12 +29,14 @@ from . import say_messages as sm
 from .constants import COUNT_MAX
 from .hear import HearRules
 from .heard_items import heard_objects
-from .teams.talk import TeamTalk
+from .teams.talk import Talk
 
 __all__ = ["AudioChannel", "ball_velocity_changed", "NO_SPEAKER"]
 
 NO_SPEAKER = -1
 _N = 23
+_LISTENERS = np.arange(1, _N)
+_TEAM = np.r_[-1, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]
 
 
 def ball_velocity_changed(prev_vel, vel, ball_decay: float) -> bool:
@@ -60,7 +62,7 @@ class AudioChannel:
         self.params = params
         self.rules = rules if rules is not None else HearRules()
         self.rng = rng
-        self.talk = (TeamTalk(0, params), TeamTalk(1, params))
+        self.talk = Talk(params)
         self.pending: list[tuple[int, str]] = []
         self.pending_pos = np.zeros((_N, 2))
         self.attention = np.full(_N, NO_SPEAKER, dtype=np.int64)
@@ -75,39 +77,34 @@ class AudioChannel:
     def deliver(self, choices: np.ndarray | None = None) -> np.ndarray:
         """Which speaker each listener hears this cycle (23,), by the rules (or the recorded ``choices``).
 
-        Per team: the attended speaker if it spoke within range, else one of the in-range
-        speakers drawn uniformly (one ``rng.random()`` per listener that has to choose, in object
+        Among its teammates' messages said within range: the attended speaker's if it spoke,
+        else one drawn uniformly (one ``rng.random()`` per listener that has to choose, in object
         order), else none.
         """
         heard = np.full(_N, NO_SPEAKER, dtype=np.int64)
         if not self.pending:
             return heard
         spk = np.array([s for s, _ in self.pending], dtype=np.int64)
-        cut2 = self.rules.audio_cut_dist ** 2
-        for lo in (1, 12):
-            mine = spk[(spk >= lo) & (spk < lo + 11)]
-            if len(mine) == 0:
-                continue
-            listeners = np.arange(lo, lo + 11)
-            d = self.pending_pos[listeners][:, None, :] - self.pending_pos[mine][None, :, :]
-            near = ((d * d).sum(axis=2) <= cut2) & (listeners[:, None] != mine[None, :])
-            n = near.sum(axis=1)
-            if not n.any():
-                continue
-            if choices is not None:
-                got = n > 0
-                heard[listeners[got]] = choices[listeners[got]]
-                continue
-            focused = (near & (mine[None, :] == self.attention[listeners][:, None])).any(axis=1)
-            pick = np.zeros(11, dtype=np.int64)  # the index among the in-range speakers
-            draw = (n > 1) & ~focused
-            if draw.any():
-                pick[draw] = np.minimum((self.rng.random(int(draw.sum())) * n[draw]).astype(np.int64), n[draw] - 1)
-            rank = np.cumsum(near, axis=1) - 1  # rank of each in-range speaker in its row
-            chosen = near & (rank == pick[:, None])
-            col = np.argmax(chosen, axis=1)
-            who = np.where(focused, self.attention[listeners], mine[col])
-            heard[listeners[n > 0]] = who[n > 0]
+        listeners = _LISTENERS
+        d = self.pending_pos[listeners][:, None, :] - self.pending_pos[spk][None, :, :]
+        near = ((d * d).sum(axis=2) <= self.rules.audio_cut_dist ** 2)
+        near &= (_TEAM[listeners][:, None] == _TEAM[spk][None, :]) & (listeners[:, None] != spk[None, :])
+        n = near.sum(axis=1)
+        got = n > 0
+        if not got.any():
+            return heard
+        if choices is not None:
+            heard[listeners[got]] = choices[listeners[got]]
+            return heard
+        focused = (near & (spk[None, :] == self.attention[listeners][:, None])).any(axis=1)
+        pick = np.zeros(len(listeners), dtype=np.int64)  # the index among the in-range speakers
+        draw = (n > 1) & ~focused
+        if draw.any():
+            pick[draw] = np.minimum((self.rng.random(int(draw.sum())) * n[draw]).astype(np.int64), n[draw] - 1)
+        rank = np.cumsum(near, axis=1) - 1  # rank of each in-range speaker in its row
+        col = np.argmax(near & (rank == pick[:, None]), axis=1)
+        who = np.where(focused, self.attention[listeners], spk[col])
+        heard[listeners[got]] = who[got]
         return heard
 
     def step(self, tracker, cycle: int, play_on: bool, pos, vel, body, stamina, ball_changed: bool,
@@ -119,10 +116,12 @@ class AudioChannel:
         changed (``ball_velocity_changed``); ``choices`` (23,) recorded speakers to replay.
         """
         heard = self.deliver(choices)
+        last = self.heard_speaker >= 0  # only last cycle's listeners have heard rows to clear
+        if last.any():
+            self.heard_pos[last] = np.nan
+            self.heard_vel[last] = np.nan
+            self.heard_from[last] = NO_SPEAKER
         self.heard_speaker = heard
-        self.heard_pos[:] = np.nan
-        self.heard_vel[:] = np.nan
-        self.heard_from[:] = NO_SPEAKER
         np.minimum(self.heard_count + 1, COUNT_MAX, out=self.heard_count)
         got = heard >= 0
         if got.any():
@@ -145,11 +144,7 @@ class AudioChannel:
             self.delivered += int(got.sum())
             lis = np.nonzero(got)[0]
             tracker.hear_many(lis, self.heard_pos[lis], self.heard_vel[lis])
-        says, att = [], np.full(_N, NO_SPEAKER, dtype=np.int64)
-        for t in self.talk:
-            s, a = t.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
-            says += s
-            att[1 + 11 * t.side: 12 + 11 * t.side] = a
+        says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
         self.pending = says
         self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
         self.attention = att

@@ -537,6 +537,9 @@ SAY_FORMATS: dict[str, SayFormat] = {f.header: f for f in [
     *(_fmt(str(n), f"free{n}", n + 1, Free, lambda s, u: Free(s), lambda m: m.text) for n in range(1, 10)),
 ]}
 _PLAYERS_HEADER = {1: "P", 2: "Q", 3: "R"}
+# each item type's header (Players and Free have several: resolved by their length in _header_of)
+_HEADER_OF_TYPE = {f.type: f.header for f in reversed(list(SAY_FORMATS.values()))
+                   if f.type not in (Players, Free)}
 
 
 def _header_of(item) -> str:
@@ -548,10 +551,10 @@ def _header_of(item) -> str:
         if not 1 <= len(item.text) <= 9:
             raise ValueError(f"a free item carries 1..9 characters, got {len(item.text)}")
         return str(len(item.text))
-    for f in SAY_FORMATS.values():
-        if type(item) is f.type:
-            return f.header
-    raise ValueError(f"not a say message item: {item!r}")
+    h = _HEADER_OF_TYPE.get(type(item))
+    if h is None:
+        raise ValueError(f"not a say message item: {item!r}")
+    return h
 
 
 def encode_say(items, *, max_len: int = SAY_MSG_SIZE) -> str:
@@ -564,8 +567,9 @@ def encode_say(items, *, max_len: int = SAY_MSG_SIZE) -> str:
     for item in items:
         h = _header_of(item)
         body = SAY_FORMATS[h].encode(item)
-        for ch in body:
-            ac.char_index(ch)  # free text must be in the alphabet too
+        if isinstance(item, Free):
+            for ch in body:
+                ac.char_index(ch)  # free text must be in the alphabet (the codecs write only its characters)
         out.append(h + body)
     text = "".join(out)
     if len(text) > max_len:

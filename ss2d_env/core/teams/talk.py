@@ -14,17 +14,18 @@ tracker slots, ``core.tracker``):
 - **What.** Every object gets a priority: the cycles since the team last said it (its audio
   memory); players whose number it did not see in the last 2 cycles are left out; the others
   are weighted by ``exp(-d^2 / (2 * 30^2))`` of their distance to the ball (x, y/2) and by
-  ``0.3^count``; the ball is left out unless seen this cycle with its velocity (doubled in
-  priority if its velocity changed, else halved) and no teammate can kick it. The best objects
-  make the message: the ball and one player -> ``B`` (ball + player, 10 characters), else three /
-  two / one players -> ``R`` / ``Q`` / ``P``; the ball alone -> ``B`` with the speaker itself.
+  ``0.3^count``; the ball is left out unless seen this cycle with its velocity (1000 if its
+  velocity changed, else half its base) and no teammate can kick it. The best objects make the
+  message: the ball and one player -> ``B`` (ball + player, 10 characters), else three / two /
+  one players -> ``R`` / ``Q`` / ``P``; the ball alone -> ``B`` with the speaker itself.
   Positions are those expected next cycle (``pos + vel``), in the team's frame. A short message
   gets the speaker's stamina (``s``) appended when there is room.
 - **Attention** (``attentionto``): the teammate nearest the ball when it is within 20 m of it
   and 45 m of the listener, else the current sender, else off.
 
-Frames: inputs in the global frame (metres, m/cycle, radians); the messages are written in the
-speaker's team frame (the right team's positions rotated by 180 deg) as real agents write them.
+Both teams are decided together, vectorised over the 22 players. Frames: inputs in the global
+frame (metres, m/cycle, radians); the messages are written in the speaker's team frame (the right
+team's positions and angles rotated by 180 deg) as real agents write them.
 """
 
 from __future__ import annotations
@@ -36,12 +37,17 @@ import numpy as np
 from .. import say_messages as sm
 from ..constants import COUNT_MAX
 
-__all__ = ["TeamTalk", "talk_priorities"]
+__all__ = ["Talk", "talk_priorities"]
 
 _VARIANCE = 30.0  # [m] helios-base's distance_rate variance
 _Y_RATE = 0.5
 _NEAREST_MARGIN = 3.0  # [m] "I am the nearest to the ball" margin
-_SIDE_CHAR = ("l", "r")
+_ROWS = np.arange(22)
+_SIDE = _ROWS // 11  # each player's side
+_FIRST = 1 + 11 * _SIDE  # object index of each player's team's unum 1
+_MATE_COLS = _FIRST[:, None] + np.arange(11)[None, :]  # (22, 11) the teammates' object indices
+_SELF_K = _ROWS % 11  # each player's column among its teammates
+_NOT_SELF = np.arange(11)[None, :] != _SELF_K[:, None]
 
 
 def talk_priorities(cycle: int, last_said: np.ndarray, known: np.ndarray, count: np.ndarray, pos: np.ndarray,
@@ -50,12 +56,11 @@ def talk_priorities(cycle: int, last_said: np.ndarray, known: np.ndarray, count:
 
     Args:
         cycle: now; last_said: (23,) cycle each object was last said by the team.
-        known: (23,) the speaker saw the object's number in the last 2 cycles (players) / the ball
-            with its velocity this cycle (index 0).
+        known: (23,) the speaker saw the object's number in the last 2 cycles (players).
         count: (23,) cycles since each was seen; pos: (23, 2) believed positions [m].
-        ball: (2,) believed ball position [m]; ball_ok: the ball may be said (seen now, no
-            teammate can kick it); ball_changed: its velocity just changed.
-    Returns (23,) scores; -inf = not sayable.
+        ball: (2,) believed ball position [m]; ball_ok: the ball may be said (seen now with its
+            velocity, no teammate can kick it); ball_changed: its velocity just changed.
+    Returns (23,) scores; -inf = not sayable (helios-base drops scores <= 0.1).
     """
     score = (cycle - last_said).astype(np.float64)
     d = np.hypot(pos[:, 0] - ball[0], (pos[:, 1] - ball[1]) * _Y_RATE)
@@ -64,83 +69,83 @@ def talk_priorities(cycle: int, last_said: np.ndarray, known: np.ndarray, count:
     if not ball_ok:
         score[0] = -np.inf
     else:
-        base = float(cycle - last_said[0])
-        score[0] = 1000.0 if ball_changed else base * 0.5
-    score[score <= 0.1] = -np.inf  # helios-base drops scores <= 0.1
+        score[0] = 1000.0 if ball_changed else float(cycle - last_said[0]) * 0.5
+    score[score <= 0.1] = -np.inf
     return score
 
 
-class TeamTalk:
-    """The says and attention of one team (side 0 left, 1 right), cycle by cycle."""
+class Talk:
+    """The says and attention of both teams, cycle by cycle (see the module docstring)."""
 
-    def __init__(self, side: int, params) -> None:
-        self.side = side
+    def __init__(self, params) -> None:
         self.params = params
-        self.last_said = np.full(23, -COUNT_MAX, dtype=np.int64)
+        self.last_said = np.full((2, 23), -COUNT_MAX, dtype=np.int64)  # per team, per object
         self._kick_area = params.player_size + params.ball_size + params.kickable_margin
 
     def reset(self) -> None:
         """Forget what was said (a new game)."""
         self.last_said[:] = -COUNT_MAX
 
-    def current_sender(self, cycle: int, play_on: bool, ball_x_own: float) -> int:
-        """The object index of this cycle's current sender (helios-base ``updateCurrentSender``)."""
-        unums = list(range(1, 12)) if (ball_x_own < -10.0 or not play_on) else list(range(2, 12))
-        return 1 + 11 * self.side + unums[cycle % len(unums)] - 1
+    @staticmethod
+    def current_sender(side: int, cycle: int, play_on: bool, ball_x_own: float) -> int:
+        """The object index of a team's current sender this cycle (helios-base ``updateCurrentSender``)."""
+        unums = range(1, 12) if (ball_x_own < -10.0 or not play_on) else range(2, 12)
+        return 1 + 11 * side + unums[cycle % len(unums)] - 1
 
     def decide(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
                ball_changed: bool, stamina: np.ndarray) -> tuple[list[tuple[int, str]], np.ndarray]:
-        """This cycle's says ``[(speaker object index, text)]`` and attention targets (11,) (object index or -1).
+        """This cycle's says ``[(speaker object index, text)]`` and attention targets (23,) (object index or -1).
 
         ``tracker`` holds the 22 players' slots (row = object index - 1); ``pos``/``vel``/``body``
         the true state (23, ...) for each speaker's own next position and body; ``ball_changed``
-        whether the ball's velocity just changed (a kick or a touch); ``stamina`` (23,) the
-        players' stamina (a speaker appends its own).
+        whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina.
         """
-        self._stamina = stamina
-        first = 1 + 11 * self.side
-        team = np.arange(first, first + 11)
-        sign = 1.0 if self.side == 0 else -1.0
-        rows = team - 1
-        tpos = tracker.pos[rows]  # (11, 23, 2) believed
-        tcnt = tracker.counts[1, rows]  # seen_pos_count
-        vcnt = tracker.counts[2, rows]
-        ball_b = tpos[:, 0]
-        ball_seen = (tcnt[:, 0] == 0) & (vcnt[:, 0] <= 1)
-        mates = tpos[:, first:first + 11]  # (11 speakers, 11 mates, 2)
-        dmates = np.hypot(*(mates - ball_b[:, None, :]).transpose(2, 0, 1))
-        mate_fresh = tcnt[:, first:first + 11] < 10
-        kickable_mate = ((dmates <= self._kick_area) & (tcnt[:, first:first + 11] <= 1)).any(axis=1)
+        tpos = tracker.pos  # (22, 23, 2) believed
+        tcnt = tracker.counts[1]  # seen_pos_count (22, 23)
+        ball_b = tpos[:, 0]  # (22, 2)
+        ball_seen = (tcnt[:, 0] == 0) & (tracker.counts[2, :, 0] <= 1)
+        mates = tpos[_ROWS[:, None], _MATE_COLS]  # (22, 11, 2)
+        mcnt = tcnt[_ROWS[:, None], _MATE_COLS]
+        dball = np.hypot(mates[..., 0] - ball_b[:, None, 0], mates[..., 1] - ball_b[:, None, 1])  # (22, 11)
+        kickable_mate = ((dball <= self._kick_area) & (mcnt <= 1)).any(axis=1)
         ball_ok = ball_seen & ~kickable_mate
-        me = np.arange(11)
-        dself = dmates[me, me]
-        others = np.where(mate_fresh & (me[None, :] != me[:, None]), dmates, np.inf).min(axis=1)
-        nearest = dself <= others + _NEAREST_MARGIN
-        ball_x_own = float(pos[0, 0]) * sign
-        sender = self.current_sender(cycle, play_on, ball_x_own)
-        speak = np.zeros(11, dtype=bool)
-        speak[sender - first] = True
-        speak |= ball_ok & nearest & ball_changed
+        dself = dball[_ROWS, _SELF_K]
+        others = np.where((mcnt < 10) & _NOT_SELF, dball, np.inf).min(axis=1)
+        speak = ball_ok & (dself <= others + _NEAREST_MARGIN) & ball_changed
+        senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
+        speak[np.array(senders) - 1] = True
         says = []
-        for k in np.nonzero(speak)[0]:
-            text = self._message(cycle, int(team[k]), tracker, pos, vel, body, bool(ball_ok[k]), ball_changed)
+        for r in np.nonzero(speak)[0]:
+            text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), ball_changed,
+                                 float(stamina[r + 1]))
             if text:
-                says.append((int(team[k]), text))
-        attention = self._attention(team, tpos, tcnt, sender)
+                says.append((int(r) + 1, text))
+        # attention: the teammate nearest the ball (within 20 m of it, 45 m of the listener, known
+        # for < 5 cycles), else the team's current sender, else off
+        me = mates[_ROWS, _SELF_K]  # (22, 2)
+        dme = np.hypot(mates[..., 0] - me[:, None, 0], mates[..., 1] - me[:, None, 1])
+        ok = (mcnt < 5) & _NOT_SELF & (dball < 20.0) & (dme < 45.0)
+        target = _FIRST + np.argmin(np.where(ok, dball, np.inf), axis=1)
+        sender = np.array(senders)[_SIDE]
+        fallback = np.where(_ROWS + 1 != sender, sender, -1)
+        attention = np.full(23, -1, dtype=np.int64)
+        attention[1:] = np.where(ok.any(axis=1), target, fallback)
         return says, attention
 
-    def _message(self, cycle: int, me: int, tracker, pos, vel, body, ball_ok: bool, ball_changed: bool) -> str:
+    def _message(self, cycle: int, me: int, tracker, pos, vel, body, ball_ok: bool, ball_changed: bool,
+                 stamina: float) -> str:
         p = self.params
-        row = me - 1
+        row, side = me - 1, (me - 1) // 11
+        last = self.last_said[side]
         bpos = tracker.pos[row]
         count = tracker.counts[1, row]
         known = tracker.ident[row] & (count <= 1)
+        known[0] = False
         known[me] = True  # the speaker knows itself
-        score = talk_priorities(cycle, self.last_said, known, count, bpos, bpos[0], ball_ok, ball_changed)
+        score = talk_priorities(cycle, last, known, count, bpos, bpos[0], ball_ok, ball_changed)
         live = np.nonzero(np.isfinite(score))[0]
-        order = live[np.argsort(-score[live], kind="stable")].tolist()
         players, with_ball = [], False
-        for i in order:
+        for i in live[np.argsort(-score[live], kind="stable")].tolist():
             if i == 0:
                 with_ball = True
                 if len(players) == 1:
@@ -149,53 +154,37 @@ class TeamTalk:
                 players.append(i)
                 if with_ball or len(players) >= 3:
                     break
-        side = _SIDE_CHAR[self.side]
-        items = []
+        s = 1.0 if side == 0 else -1.0  # global -> the team's frame: (x, y) -> (-x, -y) for the right
 
         def nxt(i):
             if i == me:
-                return tuple(map(float, pos[i] + vel[i]))
-            v = tracker.vel[row, i] if tracker.counts[2, row, i] <= 2 else np.zeros(2)
-            return tuple(map(float, bpos[i] + v))
+                q = pos[i] + vel[i]
+            else:
+                q = bpos[i] + (tracker.vel[row, i] if tracker.counts[2, row, i] <= 2 else 0.0)
+            return (float(q[0]) * s, float(q[1]) * s)
 
         def number(i):  # the speaker's numbering: 1..11 its team, 12..22 the other
-            return (i - 1) % 11 + 1 + (0 if (i - 1) // 11 == self.side else 11)
+            return (i - 1) % 11 + 1 + (0 if (i - 1) // 11 == side else 11)
 
         if with_ball:
             bvel = tracker.vel[row, 0] if tracker.counts[2, row, 0] <= 1 else np.zeros(2)
-            b_next = tuple(map(float, bpos[0] + bvel))
-            b_vel = tuple(map(float, bvel * p.ball_decay))
+            b_next = ((float(bpos[0, 0]) + float(bvel[0])) * s, (float(bpos[0, 1]) + float(bvel[1])) * s)
+            b_vel = (float(bvel[0]) * p.ball_decay * s, float(bvel[1]) * p.ball_decay * s)
             who = players[0] if players else me
-            bd = math.degrees(float(body[who])) if who == me else math.degrees(float(tracker.body[row, who]))
-            items.append(sm.BallPlayer(b_next, b_vel, number(who), nxt(who), _norm(bd)))
+            bd = math.degrees(float(body[who] if who == me else tracker.body[row, who]))
+            items = [sm.BallPlayer(b_next, b_vel, number(who), nxt(who), _norm(bd + (0.0 if side == 0 else 180.0)))]
             told = [0, who]
         elif players:
-            items.append(sm.Players(tuple((number(i), nxt(i)) for i in players)))
+            items = [sm.Players(tuple((number(i), nxt(i)) for i in players))]
             told = players
         else:
             return ""
-        items = [sm.to_global(it, side) for it in items]  # global -> the team's frame (an involution)
         text = _encode(items)
-        room = sm.SAY_MSG_SIZE - len(text)
-        if text and room >= 2:
-            st = float(self._stamina[me])
-            text = _encode(items + [sm.Stamina(st / p.stamina_max, st)]) or text
+        if text and sm.SAY_MSG_SIZE - len(text) >= 2:
+            text = _encode(items + [sm.Stamina(stamina / p.stamina_max, stamina)]) or text
         if text:
-            self.last_said[told] = cycle
+            last[told] = cycle
         return text
-
-    def _attention(self, team, tpos, tcnt, sender: int) -> np.ndarray:
-        first = int(team[0])
-        k = np.arange(11)
-        ball = tpos[:, 0]  # (11, 2) each listener's ball
-        mates = tpos[:, first:first + 11]  # (11 listeners, 11 mates, 2)
-        d_ball = np.hypot(mates[..., 0] - ball[:, None, 0], mates[..., 1] - ball[:, None, 1])
-        me = mates[k, k]  # (11, 2)
-        d_self = np.hypot(mates[..., 0] - me[:, None, 0], mates[..., 1] - me[:, None, 1])
-        ok = (tcnt[:, first:first + 11] < 5) & (k[None, :] != k[:, None]) & (d_ball < 20.0) & (d_self < 45.0)
-        target = first + np.argmin(np.where(ok, d_ball, np.inf), axis=1)
-        fallback = np.where(team != sender, sender, -1)
-        return np.where(ok.any(axis=1), target, fallback).astype(np.int64)
 
 
 def _norm(deg: float) -> float:
