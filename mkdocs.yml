@@ -11,7 +11,8 @@ nav:
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
   - Game logs (rcg) and real games: rcg.md
-  - Physics against real games: physics.md
+  - Physics (rcssserver 19) and check-physics: physics.md
+  - Game statistics and calibration: game_stats.md
   - Hearing: hear.md
   - Say messages: say_messages.md
   - Learning where to look: view.md

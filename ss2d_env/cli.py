@@ -269,6 +269,23 @@ def _rcg_says(args) -> int:
     return 0
 
 
+def _rcg_stats(args) -> int:
+    from pathlib import Path
+
+    from .io.rcg import read_rcg
+    from .realgames.game_stats import format_statistics, game_statistics
+
+    rows = {}
+    for path in args.games:
+        p = Path(path)
+        label = p.parent.parent.name if p.parent.name == "raw" else p.name  # gameN/raw/game.rcg.gz -> gameN
+        for side in ([None] if args.side == "both" else [args.side]):
+            name = label if side is None else f"{label} {side}"
+            rows[name] = game_statistics(read_rcg(path)[1], side=side)
+    print(json.dumps(rows) if args.json else format_statistics(rows))
+    return 0
+
+
 def _rcg_compare_beliefs(args) -> int:
     _require_for_estimators(args.estimators, "ss2d rcg compare-beliefs")
     from .realgames.compare_beliefs import compare_beliefs
@@ -276,7 +293,7 @@ def _rcg_compare_beliefs(args) -> int:
 
     s = compare_beliefs(args.game_dir, args.observers, args.estimators, args.out,
                         checkpoint_dir=args.checkpoint_dir, score_frames=args.score_frames,
-                        hear=None if args.hear == "auto" else args.hear)
+                        hear=None if args.hear == "auto" else args.hear, hear_tracker=not args.sight_only_tracker)
     print(format_summary(s))
     print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
     return 0
@@ -506,6 +523,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="score only these frames (e.g. the second half; default: all)")
     p.add_argument("--hear", choices=("auto", "recorded", "off"), default="auto",
                    help="feed the observer's recorded heard_<side>_<unum>.txt.gz (auto: where there is one)")
+    p.add_argument("--sight-only-tracker", action="store_true",
+                   help="diagnostic: the tracker does not hear (only the estimators get the heard fields)")
+    p = _command(rsub, "stats", "the statistics of STATS.md (speeds, views, neck, spread, goals) of game logs",
+                 _rcg_stats)
+    p.add_argument("games", nargs="+", help="GAME.rcg or .rcg.gz files (real or written by ss2d rcg write)")
+    p.add_argument("--side", choices=("both", "l", "r"), default="both", help="both teams, or one")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "replay", "a game log's true states through the sensor, tracker and estimators",
                  _rcg_replay)
     p.add_argument("game", help="GAME.rcg or .rcg.gz")
