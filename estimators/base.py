@@ -81,7 +81,7 @@ class Observation:
         """The observation of object ``agent`` (1..22) in a running ``ss2d_env.core.match.Match`` now."""
         tr, row = match.tracker, agent - 1
         heard = None
-        if getattr(match.config, "communication", False):
+        if getattr(getattr(match, "config", None), "communication", False):
             au = match.audio
             heard = (au.heard_pos[agent], au.heard_vel[agent], au.heard_count[agent], au.heard_from[agent], False)
         return cls.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],

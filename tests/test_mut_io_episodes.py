@@ -71,7 +71,9 @@ def _pair(tmp_path, data: bytes, meta: dict, *, hashed: bool = True):
 def test_record_game_holds_the_live_match_state_every_cycle(episode):
     live = Match(CFG, seed=11)
     a = episode.arrays
-    assert {k: (v.shape[0], v.shape[1:]) for k, v in a.items()} == {k: (T + 1, s) for k, s in SHAPES.items()}
+    # a game played with communication (the default) also records whom each listener heard
+    assert {k: (v.shape[0], v.shape[1:]) for k, v in a.items()} == {k: (T + 1, s) for k, s in
+                                                                    {**SHAPES, "heard_speaker": (23,)}.items()}
     assert episode.cycles == T
     modes = set()
     for t in range(T + 1):
@@ -86,6 +88,7 @@ def test_record_game_holds_the_live_match_state_every_cycle(episode):
         np.testing.assert_array_equal(a["focus"][t, :, 0], live.focus_dist)
         np.testing.assert_array_equal(a["focus"][t, :, 1], live.focus_dir)
         np.testing.assert_array_equal(a["saw"][t], live.saw)
+        np.testing.assert_array_equal(a["heard_speaker"][t], live.audio.heard_speaker)
         assert PLAY_MODES[a["play_mode"][t]] == live.referee.play_mode
         assert tuple(a["score"][t]) == tuple(live.referee.score)
         modes.add(live.referee.play_mode)
@@ -103,7 +106,7 @@ def test_record_game_meta(episode):
         "game_index": 4, "seed": 11, "sensor_seed": live.sensor_seed, "cycles": T,
         "teams": ["possession", "pressing"], "team_names": ["TeamA", "TeamB"], "sensor_mode": "quantize",
         "landmarks": False, "self_localization": False, "params": dataclasses.asdict(CFG.params),
-        "player_type_assignment": "helios", "player_types": [t.as_dict() for t in live.player_types],
+        "communication": True, "player_type_assignment": "helios", "player_types": [t.as_dict() for t in live.player_types],
         "player_type_ids": live.type_ids.tolist(), "final_score": [0, 0]}
     assert len(m["player_types"]) == 18 and m["player_type_ids"][0] == 0 and m["player_type_ids"][11] == 0
     assert EPISODE_VERSION == 1

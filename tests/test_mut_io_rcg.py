@@ -616,7 +616,8 @@ def test_rcg_episodes_splits_halves_and_parts(tmp_path):
     assert m["player_types"] == [] and m["params"]["half_time"] == 300 and m["seed"] == 5
     assert eps[0].meta["player_type_ids"] == [0, 4] + [0] * 20  # the first frame's; absent players 0
     assert eps[0].meta["final_score"] == [0, 0] and m["package_version"] == ss2d_env.__version__
-    simulated = record_game(MatchConfig(max_cycles=2), seed=0).arrays  # the same array kinds as a simulated game
+    # the same array kinds as a simulated game without communication (a real log's hearing is not in it)
+    simulated = record_game(MatchConfig(max_cycles=2, communication=False), seed=0).arrays
     assert {k: v.dtype for k, v in a.items()} == {k: v.dtype for k, v in simulated.items()}
     assert [e.meta["frames"] for e in rcg.rcg_episodes(path, halves=True, parts=3)] == [[i, i + 1] for i in range(6)]
     one = rcg.rcg_episodes(path)
