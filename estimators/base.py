@@ -83,12 +83,14 @@ class Observation:
         heard = None
         if getattr(getattr(match, "config", None), "communication", False):
             au = match.audio
-            heard = (au.heard_pos[agent], au.heard_vel[agent], au.heard_count[agent], au.heard_from[agent], False)
-        return cls.from_arrays(match.cycle, agent, tr.pos[row], tr.vel[row], tr.body[row], tr.counts[:, row],
-                               tr.seen[row], tr.ident[row], saw=bool(match.saw[agent]),
-                               view_width=int(match.view_width[agent]),
+            heard = (au.heard_pos[agent].copy(), au.heard_vel[agent].copy(), au.heard_count[agent].copy(),
+                     au.heard_from[agent].copy(), False)
+        # copies: the match's arrays change in place on the next step
+        return cls.from_arrays(match.cycle, agent, tr.pos[row].copy(), tr.vel[row].copy(), tr.body[row].copy(),
+                               tr.counts[:, row].copy(), tr.seen[row].copy(), tr.ident[row].copy(),
+                               saw=bool(match.saw[agent]), view_width=int(match.view_width[agent]),
                                face=float(match.field.body[agent] + match.field.neck[agent]),
-                               dist_error=tr.dist_error[row], heard=heard)
+                               dist_error=tr.dist_error[row].copy(), heard=heard)
 
 
 @dataclass

@@ -521,8 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder (summary.json, summary.md)")
     p.add_argument("--score-frames", type=_frames, default=None, metavar="FIRST:STOP",
                    help="score only these frames (e.g. the second half; default: all)")
-    p.add_argument("--hear", choices=("auto", "recorded", "off"), default="auto",
-                   help="feed the observer's recorded heard_<side>_<unum>.txt.gz (auto: where there is one)")
+    p.add_argument("--hear", choices=("auto", "recorded", "model", "off"), default="auto",
+                   help="recorded: the observer's heard_<side>_<unum>.txt.gz (auto: where there is one); model: "
+                   "what the hearing rules deliver from the rcl's says (for games without heard files)")
     p.add_argument("--sight-only-tracker", action="store_true",
                    help="diagnostic: the tracker does not hear (only the estimators get the heard fields)")
     p = _command(rsub, "stats", "the statistics of STATS.md (speeds, views, neck, spread, goals) of game logs",

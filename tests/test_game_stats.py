@@ -270,3 +270,29 @@ def test_calibration_script_smoke(tmp_path):
     assert len(moved_rows) == 6
     with pytest.raises(FileNotFoundError, match="nothere.json"):
         cal.main(["--no-real", "--out", str(out), "--baseline", str(tmp_path / "nothere.json")])
+
+
+def _line(style):
+    """Mean home x of the outfield players plus the style's line push [m, own frame]."""
+    return float(np.asarray(style.formation)[1:, 0].mean()) + style.line_offset
+
+
+def test_calibrated_styles_stay_distinct():
+    from ss2d_env.core.teams.scripted import STYLES
+
+    pos, press, counter = STYLES["possession"], STYLES["pressing"], STYLES["counter"]
+    # pressing: the highest line, two chasers, pressing from the halfway line; counter: the deepest block
+    assert _line(press) > _line(pos) > _line(counter)
+    assert press.chasers > pos.chasers and press.press_from_x > pos.press_from_x
+    # possession passes first, pressing dribbles first
+    assert pos.pass_bias > counter.pass_bias > press.pass_bias
+    for style in STYLES.values():
+        assert 0.0 < style.view_narrow_within < style.view_wide_beyond, style.name
+
+
+def test_calibrated_view_shares_short_game():
+    # STATS.md: helios-base looks narrow/normal/wide 0.28/0.43/0.28; each style's thresholds use all three
+    out = simulated_statistics({"left_team": "possession", "right_team": "pressing"}, [0], 400)
+    for side in ("l", "r"):
+        shares = [out[side][w] for w in ("narrow", "normal", "wide")]
+        assert all(0.1 < s < 0.65 for s in shares), (side, shares)

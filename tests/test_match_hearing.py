@@ -112,9 +112,6 @@ def test_observation_carries_heard_fields_only_with_communication(talk_on, talk_
     assert np.isfinite(talk_on["obs"][1][1]).any()  # left_9 heard something at cycle 150
 
 
-@pytest.mark.xfail(strict=True, reason="bug: Observation.from_match hands out views of the audio channel's "
-                   "heard arrays (and of the tracker's body/seen/ident/dist_error), so a kept observation "
-                   "changes when the match steps on")
 def test_observation_heard_fields_are_a_snapshot(talk_on):
     for (obs, heard_then), _ in zip(talk_on["obs"], (0, CYCLES // 2), strict=True):
         np.testing.assert_array_equal(obs.heard_pos, heard_then)

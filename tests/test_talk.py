@@ -194,9 +194,6 @@ def test_decide_one_player_message_with_stamina():
     assert items[1].stamina == pytest.approx(0.5 * P.stamina_max, abs=0.02 * P.stamina_max)
 
 
-@pytest.mark.xfail(strict=True, reason="bug: helios-base sends 'ball only' (B with the speaker itself) when "
-                   "the ball comes right after two players and nothing follows; Talk._message sends B with "
-                   "the first player")
 def test_decide_ball_after_two_players_is_ball_only():
     """Order 7 (1005.8), the speaker itself (999), ball (504), nothing more: helios's can_send_ball branch."""
     pos, vel, body, stamina = _state()
@@ -256,9 +253,6 @@ def test_attention_teammate_beyond_45_m_of_the_listener():
     assert att[3] == 9
 
 
-@pytest.mark.xfail(strict=True, reason="bug: helios-base (getTeammateNearestToBall, then the 20 m / 45 m tests "
-                   "on that one) and Talk's docstring attend the nearest teammate only if it is within 45 m; "
-                   "Talk.decide filters first and attends another teammate")
 def test_attention_nearest_teammate_too_far_from_listener_means_current_sender():
     # ball (10, 0); teammate 5 nearest the ball (5 m) but 50 m from the listener; teammate 6 10 m / 35 m
     att = _attention(*_attention_world({5: (15.0, 0.0), 6: (0.0, 0.0)}, listener_xy=(-35.0, 0.0),

@@ -33,6 +33,7 @@ import numpy as np
 from ss2d_env.core.hear import (
     HearRules,
     deliver,
+    draw,
     full_slots,
     hear_candidates,
     hear_direction,
@@ -348,6 +349,48 @@ def _observer(game: _Game, name: str, path: Path) -> dict:
         "heard_without_frame": other_frames,
         "_counts": dict(n),
     }
+
+
+def model_heard(game_dir: str | Path, listener: str, *, seed: int = 0) -> list[HeardMessage]:
+    """What ``listener`` (``"l_9"``) would have heard by the hearing rules, from the rcl's says and the rcg's states.
+
+    The same rules as :func:`check_hear` (range in the say's state, ear switches, attention,
+    capacity), with the server's random pick among several candidates drawn from
+    ``np.random.default_rng(seed)``; the direction from the heard frame's state. Returns the
+    teammate messages as :class:`HeardMessage` records (``kind`` "our", ``line`` 0), in time
+    order, ready for :func:`~ss2d_env.realgames.heard_feed.heard_feed`'s ``messages``.
+    """
+    game = _load_game(Path(game_dir))
+    me = parse_observer(listener) - 1
+    mine = me // 11
+    rng = np.random.default_rng(seed)
+    out: list[HeardMessage] = []
+    cap = (game.rules.hear_max, game.rules.hear_max)
+    focus, ear = None, (True, True)
+    for k, st in enumerate(game.stamps[:-1]):
+        focus = game.focus.get(st, {}).get(me, focus)
+        ear = game.ear.get(st, {}).get(me, ear)
+        nxt = game.stamps[k + 1]
+        cap = (update_capacity(cap[0], game.rules), update_capacity(cap[1], game.rules))
+        says = game.says.get(st, [])
+        f_say, f_hear = game.frame_of.get(st), game.frame_of.get(nxt)
+        f_pos = f_say if f_say is not None else f_hear
+        if not says or f_pos is None or f_hear is None:
+            continue
+        ids = np.array([s[0] for s in says])
+        ok = hear_candidates(game.xy[f_pos, ids], ids // 11, ids, game.xy[f_pos, me], mine, me,
+                             ear=(ear[mine], ear[1 - mine]), rules=game.rules)
+        mate_says = [says[i] for i in np.flatnonzero(ok) if ids[i] // 11 == mine]
+        slots, left = full_slots(cap[0], game.rules)
+        d = deliver([s[0] for s in mate_says], focus, slots)
+        got = draw(d, rng)
+        if got:
+            cap = (left + (slots - len(got)) * game.rules.hear_decay, cap[1])
+        for i in got:
+            who, text = mate_says[i]
+            direction = int(hear_direction(game.xy[f_hear, me], game.body[f_hear, me], game.xy[f_hear, who])[0])
+            out.append(HeardMessage(f_hear, nxt[0], nxt[1], "our", direction, who % 11 + 1, text, 0))
+    return out
 
 
 def _pool(rows: list[dict]) -> dict | None:

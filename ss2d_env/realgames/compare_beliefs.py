@@ -38,7 +38,7 @@ from ss2d_env.core.tracker import Tracker
 from ss2d_env.io.atomic import atomic_write_text
 from ss2d_env.io.paths import check_output_dir
 from ss2d_env.io.rcg import PLAYER_FIELDS, read_rcg
-from ss2d_env.realgames.check_hear import heard_paths
+from ss2d_env.realgames.check_hear import heard_paths, model_heard
 from ss2d_env.realgames.game_dir import (
     check_frames,
     load_belief_csv,
@@ -54,7 +54,7 @@ from .heard_feed import HeardInput, heard_feed
 
 __all__ = ["compare_beliefs", "sightings_from_rows", "agreement_table", "HEAR_MODES"]
 
-HEAR_MODES = ("recorded", "off")
+HEAR_MODES = ("recorded", "model", "off")
 
 _F = {n: i for i, n in enumerate(PLAYER_FIELDS)}
 _WIDTH = {w: i for i, w in enumerate(VIEW_CONE_DEG)}  # logged view width [deg] -> 0/1/2
@@ -138,6 +138,8 @@ def _hear_plan(game_dir: Path, names, hear: str | None) -> dict:
     for n in names:
         if hear == "off":
             plan[n] = {"mode": "off", "note": None, "path": None}
+        elif hear == "model":
+            plan[n] = {"mode": "model", "note": "heard by the hearing rules from the rcl's says", "path": None}
         elif n in files:
             plan[n] = {"mode": "recorded", "note": None, "path": files[n]}
         else:
@@ -156,7 +158,8 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     ``FileNotFoundError`` listing those that do); ``out`` must not be ``game_dir`` (checked before
     anything is read or written). Statistics follow :mod:`ss2d_env.study.accuracy`'s rule for empty
     cells and non-finite errors; ``summary.json`` is strict JSON. ``hear``: ``"recorded"`` or
-    ``"off"``; None (default) = recorded where the observer has a heard file, else off with a note.
+    ``"model"`` (what the hearing rules deliver from the rcl's says: ``check_hear.model_heard``)
+    or ``"off"``; None (default) = recorded where the observer has a heard file, else off with a note.
     ``hear_tracker``: the tracker hears too (librcsc: a heard position becomes the slot's position
     with pos_count 1, the centre of the next association gate, ``Tracker.hear``); False keeps the
     tracker sight-only (the estimators still get the heard fields), to measure what it brings.
@@ -168,6 +171,8 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     files = observer_files(game_dir, observers, ("see", "belief"))
     plan = _hear_plan(game_dir, files, hear)
     feeds = {n: heard_feed(h["path"], n) for n, h in plan.items() if h["mode"] == "recorded"}
+    feeds.update({n: heard_feed(None, n, messages=model_heard(game_dir, n, seed=0))
+                  for n, h in plan.items() if h["mode"] == "model"})
     t0 = time.perf_counter()
     log = rcg_path(game_dir)
     _, frames = read_rcg(log)

@@ -46,19 +46,20 @@ class HeardFeed:
     counts: dict = field(default_factory=dict)
 
 
-def heard_feed(path: str | Path, listener: str) -> HeardFeed:
+def heard_feed(path: str | Path | None, listener: str, *, messages=None) -> HeardFeed:
     """Decode the heard file ``path`` of ``listener`` (``"l_9"``) into heard objects per frame.
 
     Lines on frame -1 (before kick-off, after time over) are not kept. A missing file raises
     ``FileNotFoundError``, a malformed one ``ValueError`` naming the file and line (from
-    :func:`read_heard`).
+    :func:`read_heard`). ``messages``: :class:`~ss2d_env.realgames.check_hear.HeardMessage`
+    records to decode instead of a file (e.g. ``check_hear.model_heard``: the hearing model).
     """
     me = parse_observer(listener)
     side = listener[0]
     frames: dict[int, list[HeardObject]] = {}
     n = Counter()
     reasons, items = Counter(), Counter()
-    for h in read_heard(path):
+    for h in (read_heard(path) if messages is None else messages):
         if h.frame < 0:
             continue
         if h.kind == "self":

@@ -62,9 +62,10 @@ STYLES = {
     "possession": TeamStyle("possession", tuple(map(tuple, _F433)), 0.6, 0.35, 1, 26.0, 1.2, 0.8),
     "pressing": TeamStyle("pressing", tuple(map(tuple, _F442)), 0.65, 0.45, 2, 28.0, 0.6, 1.1,
                           line_offset=6.0, walk_gain=16.0, press_from_x=0.0),
-    # a deep 5-3-2 block that breaks with long passes: the held-out opponent of the benchmark
+    # a deep 5-3-2 block that breaks with long passes: the held-out opponent of the benchmark;
+    # view thresholds re-calibrated against STATS.md's narrow/normal/wide shares (docs/game_stats.md)
     "counter": TeamStyle("counter", tuple(map(tuple, _F532)), 0.45, 0.30, 1, 25.0, 0.9, 1.0,
-                         line_offset=-4.0, walk_gain=15.0),
+                         line_offset=-4.0, walk_gain=15.0, view_narrow_within=16.5, view_wide_beyond=32.0),
 }
 
 

@@ -48,6 +48,8 @@ _FIRST = 1 + 11 * _SIDE  # object index of each player's team's unum 1
 _MATE_COLS = _FIRST[:, None] + np.arange(11)[None, :]  # (22, 11) the teammates' object indices
 _SELF_K = _ROWS % 11  # each player's column among its teammates
 _NOT_SELF = np.arange(11)[None, :] != _SELF_K[:, None]
+_OPP_COLS = (1 + 11 * (1 - _SIDE))[:, None] + np.arange(11)[None, :]  # (22, 11) the opponents' object indices
+_OPP_REACH = 2.0  # [m] an opponent this near the ball reaches it within about a cycle
 
 
 def talk_priorities(cycle: int, last_said: np.ndarray, known: np.ndarray, count: np.ndarray, pos: np.ndarray,
@@ -111,29 +113,41 @@ class Talk:
         ball_ok = ball_seen & ~kickable_mate
         dself = dball[_ROWS, _SELF_K]
         others = np.where((mcnt < 10) & _NOT_SELF, dball, np.inf).min(axis=1)
-        speak = ball_ok & (dself <= others + _NEAREST_MARGIN) & ball_changed
+        # an opponent it knows of near the ball (helios-base: opponent reach <= 1 cycle), the ball fast
+        opps = tpos[_ROWS[:, None], _OPP_COLS]
+        ocnt = tcnt[_ROWS[:, None], _OPP_COLS]
+        dopp = np.hypot(opps[..., 0] - ball_b[:, None, 0], opps[..., 1] - ball_b[:, None, 1])
+        opp_near = ((dopp < _OPP_REACH) & (ocnt <= 1)).any(axis=1)
+        bvel = tracker.vel[:, 0]
+        ball_fast = np.hypot(bvel[:, 0], bvel[:, 1]) > 1.0
+        # helios-base shouldSayBall: the nearest to the ball after a kick or under pressure, or the
+        # supporter of a teammate 1-6 m from the ball while contested
+        should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (ball_changed | (opp_near & ball_fast)))
+                            | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (opp_near | ball_changed)))
+        speak = should.copy()
         senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
         speak[np.array(senders) - 1] = True
         says = []
         for r in np.nonzero(speak)[0]:
             text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), ball_changed,
-                                 float(stamina[r + 1]))
+                                 float(stamina[r + 1]), should_say_ball=bool(should[r]))
             if text:
                 says.append((int(r) + 1, text))
-        # attention: the teammate nearest the ball (within 20 m of it, 45 m of the listener, known
-        # for < 5 cycles), else the team's current sender, else off
+        # attention: the teammate nearest the ball (known for < 5 cycles) if it is within 20 m of
+        # the ball and 45 m of the listener, else the team's current sender, else off
         me = mates[_ROWS, _SELF_K]  # (22, 2)
         dme = np.hypot(mates[..., 0] - me[:, None, 0], mates[..., 1] - me[:, None, 1])
-        ok = (mcnt < 5) & _NOT_SELF & (dball < 20.0) & (dme < 45.0)
-        target = _FIRST + np.argmin(np.where(ok, dball, np.inf), axis=1)
+        cand = (mcnt < 5) & _NOT_SELF
+        k = np.argmin(np.where(cand, dball, np.inf), axis=1)
+        ok = cand[_ROWS, k] & (dball[_ROWS, k] < 20.0) & (dme[_ROWS, k] < 45.0)
         sender = np.array(senders)[_SIDE]
         fallback = np.where(_ROWS + 1 != sender, sender, -1)
         attention = np.full(23, -1, dtype=np.int64)
-        attention[1:] = np.where(ok.any(axis=1), target, fallback)
+        attention[1:] = np.where(ok, _FIRST + k, fallback)
         return says, attention
 
     def _message(self, cycle: int, me: int, tracker, pos, vel, body, ball_ok: bool, ball_changed: bool,
-                 stamina: float) -> str:
+                 stamina: float, *, should_say_ball: bool = False) -> str:
         p = self.params
         row, side = me - 1, (me - 1) // 11
         last = self.last_said[side]
@@ -142,18 +156,25 @@ class Talk:
         known = tracker.ident[row] & (count <= 1)
         known[0] = False
         known[me] = True  # the speaker knows itself
-        score = talk_priorities(cycle, last, known, count, bpos, bpos[0], ball_ok, ball_changed)
+        score = talk_priorities(cycle, last, known, count, bpos, bpos[0], ball_ok, ball_changed or should_say_ball)
         live = np.nonzero(np.isfinite(score))[0]
-        players, with_ball = [], False
+        players, with_ball, pair = [], False, False
         for i in live[np.argsort(-score[live], kind="stable")].tolist():
             if i == 0:
                 with_ball = True
                 if len(players) == 1:
+                    pair = True
                     break
             else:
                 players.append(i)
-                if with_ball or len(players) >= 3:
+                if with_ball:
+                    pair = True
                     break
+                if len(players) >= 3:
+                    break
+        with_ball |= should_say_ball and ball_ok  # helios-base: a ball sayer says the ball in any case
+        if with_ball and not pair:
+            players = []  # "ball only": the ball and the speaker itself
         s = 1.0 if side == 0 else -1.0  # global -> the team's frame: (x, y) -> (-x, -y) for the right
 
         def nxt(i):
