@@ -290,9 +290,23 @@ def test_calibrated_styles_stay_distinct():
         assert 0.0 < style.view_narrow_within < style.view_wide_beyond, style.name
 
 
-def test_calibrated_view_shares_short_game():
-    # STATS.md: helios-base looks narrow/normal/wide 0.28/0.43/0.28; each style's thresholds use all three
-    out = simulated_statistics({"left_team": "possession", "right_team": "pressing"}, [0], 400)
-    for side in ("l", "r"):
-        shares = [out[side][w] for w in ("narrow", "normal", "wide")]
-        assert all(0.1 < s < 0.65 for s in shares), (side, shares)
+def test_counter_view_thresholds_closer_to_stats_md(monkeypatch):
+    # STATS.md (game1, game0): helios-base looks narrow/normal/wide 0.28/0.43/0.28 of the play_on time.
+    # The counter team's re-calibrated thresholds must come closer to it than the former 15/30 m.
+    import dataclasses
+
+    from ss2d_env.core.teams import scripted
+
+    real = np.array([0.284, 0.435, 0.281])
+    config = {"left_team": "counter", "right_team": "pressing"}
+
+    def deviation():
+        out = simulated_statistics(config, [0], 600)["l"]
+        shares = np.array([out[w] for w in ("narrow", "normal", "wide")])
+        assert all(0.1 < s < 0.65 for s in shares), shares  # all three widths in use
+        return float(np.abs(shares - real).sum())
+
+    calibrated = deviation()
+    former = dataclasses.replace(scripted.STYLES["counter"], view_narrow_within=15.0, view_wide_beyond=30.0)
+    monkeypatch.setitem(scripted.STYLES, "counter", former)
+    assert calibrated < deviation() - 0.03
