@@ -325,7 +325,28 @@ def test_default_hears_where_a_file_exists(tmp_path):
     assert s["hearing"]["l_9"]["mode"] == "recorded"
     assert s["hearing"]["r_1"]["mode"] == "off" and "heard_r_1" in s["hearing"]["r_1"]["note"]
     with pytest.raises(ValueError, match="hear must be one of"):
-        compare_beliefs(game, ["l_9"], ["helios"], tmp_path / "out2", progress=False, hear="model")
+        compare_beliefs(game, ["l_9"], ["helios"], tmp_path / "out2", progress=False, hear="bogus")
+
+
+def test_the_hearing_model_delivers_what_the_real_player_heard():
+    from ss2d_env.realgames.check_hear import model_heard, read_heard
+
+    model = model_heard(SLICE, "l_9", seed=0)
+    real = {(h.frame, h.unum, h.text) for h in read_heard(SLICE / "heard_l_9.txt.gz") if h.kind == "our"}
+    got = {(m.frame, m.unum, m.text) for m in model}
+    assert all(m.kind == "our" and 1 <= m.unum <= 11 for m in model)
+    # the rules decide most deliveries; the server's random picks among several speakers may differ
+    assert len(got & real) >= 0.9 * len(real) and len(got & real) >= 0.9 * len(got)
+    assert model == model_heard(SLICE, "l_9", seed=0)  # seeded
+
+
+def test_compare_beliefs_with_the_hearing_model(slice_runs, tmp_path):
+    s = compare_beliefs(SLICE, ["l_9", "r_1"], ["helios", "last_seen"], tmp_path / "m", progress=False, hear="model")
+    off, rec = slice_runs["off"], slice_runs["recorded"]
+    assert s["hearing"]["l_9"]["mode"] == "model" and s["hearing"]["l_9"]["counts"]["messages"] > 0
+    for b in ("1", "2", "3"):
+        m, o, r = (x["players"]["pos_count"][b]["helios"]["mean"] for x in (s, off, rec))
+        assert m < 0.9 * o and abs(m - r) < 0.25 * r  # as good as the recorded hearing, far better than none
 
 
 def test_cli_hear_option(tmp_path):

@@ -106,7 +106,8 @@ def test_record_game_meta(episode):
         "game_index": 4, "seed": 11, "sensor_seed": live.sensor_seed, "cycles": T,
         "teams": ["possession", "pressing"], "team_names": ["TeamA", "TeamB"], "sensor_mode": "quantize",
         "landmarks": False, "self_localization": False, "params": dataclasses.asdict(CFG.params),
-        "communication": True, "player_type_assignment": "helios", "player_types": [t.as_dict() for t in live.player_types],
+        "communication": True, "player_type_assignment": "helios",
+        "player_types": [t.as_dict() for t in live.player_types],
         "player_type_ids": live.type_ids.tolist(), "final_score": [0, 0]}
     assert len(m["player_types"]) == 18 and m["player_type_ids"][0] == 0 and m["player_type_ids"][11] == 0
     assert EPISODE_VERSION == 1
