@@ -607,7 +607,7 @@ def test_rcg_episodes_splits_halves_and_parts(tmp_path):
     assert a["saw"][:, 2].tolist() == [True] * 3 and a["saw"][:, 1].tolist() == [False, False, True]
     assert a["saw"][:, 3].tolist() == [False, True, False] and a["saw"][:, 4].tolist() == [False, True, False]
     assert eps[0].arrays["saw"][:, 1].tolist() == [False, False, True]
-    assert [PLAY_MODES[m] for m in a["play_mode"]] == ["play_on", "other", "other"]
+    assert [PLAY_MODES[m] for m in a["play_mode"]] == ["play_on", "foul_charge_l", "foul_charge_l"]  # a mode we play
     assert a["score"].tolist() == [[0, 0], [0, 0], [1, 2]]
     m = eps[1].meta
     assert m["final_score"] == [1, 2] and m["team_names"] == ["HL", "HR"] and m["teams"] == ["rcg", "rcg"]

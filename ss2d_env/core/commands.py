@@ -32,7 +32,7 @@ class Commands:
 
     ``kind``: NONE/DASH/TURN/KICK/CATCH/TACKLE. ``power``: dash/kick power [-100, 100], turn
     moment [deg] or tackle direction [deg, relative to the body]. ``direction``: dash/kick/catch
-    direction relative to the body [deg].
+    direction relative to the body [deg]; for a tackle, 1 = the foul flag (``(tackle DIR on)``).
     ``neck``: turn_neck moment [deg]. ``view``: requested view width (0/1/2) or -1 = unchanged.
     """
 

@@ -150,6 +150,7 @@ class Match:
         self.energy = recover_all(p, self.types.effort_max)
         self.field.stamina = self.energy.stamina
         self.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles of tackle lockout left
+        self._foul = None  # (side, tackler position) of a foul called this cycle
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
         self.pair = TeamPair(self.teams)
@@ -235,7 +236,7 @@ class Match:
         restart, taker = None, None
         if set_play and ref.restart_side is not None:
             restart = ref.restart_side
-            if ref.play_mode.startswith("free_kick"):
+            if ref.play_mode.startswith("free_kick") and ref.goalie_free_kick:
                 taker = 0
             else:
                 taker = int(np.argmin(np.hypot(*(mates[restart, 1:] - ball[restart]).T))) + 1
@@ -323,11 +324,14 @@ class Match:
         f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))
         f.neck[BALL] = 0.0
         dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        charged = self._charged = np.zeros(N_OBJECTS, dtype=bool)
         for i in np.nonzero((kind == KICK) | (kind == CATCH) | (kind == TACKLE))[0]:
             side = 0 if i < 12 else 1
             if kind[i] == TACKLE:
-                self._tackle(i, side, float(power[i]), accel)
+                self._tackle(i, side, float(power[i]), accel, kind, foul=bool(direction[i] >= 0.5))
                 continue
+            if charged[i]:
+                continue  # charged by a foul tackle earlier this cycle: its command is refused
             if kind[i] == CATCH:
                 if dball[i - 1] <= catch_reach(p):
                     self.referee.goalie_catch(side, f.pos, f.vel, i)
@@ -343,21 +347,84 @@ class Match:
             self.referee.kicked(side)
         self.tackle_left = np.maximum(self.tackle_left - 1, 0)
         f.step(accel, rng, play_on=self.referee.play_mode == "play_on")
+        if self._foul is not None:  # called after the move (the server calls it at once: same cycle)
+            self.referee.foul_charge(self._foul[0], f.pos, f.vel, self._foul[1])
+            self._foul = None
         update_stamina(p, en, t.stamina_inc_max, t.effort_min, t.effort_max)
         f.stamina = en.stamina
 
-    def _tackle(self, i: int, side: int, angle_deg: float, accel: np.ndarray) -> None:
-        """Player ``i``'s tackle: the lockout, the success draw and the ball's push (rcssserver Player::tackle)."""
-        p, f = self.params, self.field
+    def _tackle(self, i: int, side: int, angle_deg: float, accel: np.ndarray, kind: np.ndarray, *,
+                foul: bool = False) -> None:
+        """Player ``i``'s tackle: the lockout, the success draw, the ball's push and the foul check.
+
+        rcssserver ``Player::tackle`` and ``Referee::checkFoul``. With the foul flag (``foul``)
+        against an opponent that can kick the ball (an *intentional* foul, as helios-base plays):
+        the foul exponent, no lockout after a success, every such opponent is charged
+        (``foul_cycles`` without body commands; its command later this cycle is refused) and the
+        referee calls the foul with the tackler's type's ``foul_detect_probability`` (a yellow card
+        too when the opponent dashed through the line to the ball, see :meth:`_is_foul`). Without
+        the flag the tackle is a foul only in that geometry (:meth:`_is_foul`, the same detection
+        draw). ``red_card_probability`` is 0 in v19: no red cards.
+        """
+        p, f, t = self.params, self.field, self.types
         self.tackle_left[i] = p.tackle_cycles  # decremented at the end of each cycle: 9 locked cycles follow
-        prob = tackle_fail_probability(p, f.pos[i], f.body[i], f.pos[BALL])
+        opp = np.arange(12, 23) if side == 0 else np.arange(1, 12)
+        d = np.hypot(*(f.pos[opp] - f.pos[BALL]).T)
+        holders = opp[d <= t.player_size[opp] + p.ball_size + t.kickable_margin[opp]]
+        intentional = foul and len(holders) > 0
+        prob = tackle_fail_probability(p, f.pos[i], f.body[i], f.pos[BALL], foul=intentional)
         if prob >= 1.0 or self.rng.random() >= 1.0 - prob:
             return
         if self.referee.play_mode in _NO_TACKLE_PUSH:  # the server: a success, but no push in these modes
             return
         accel[BALL] += tackle_accel(p, f.pos[i], f.body[i], f.pos[BALL], f.vel[BALL], angle_deg, prob, self.rng,
-                                    kick_rand=self.types.kick_rand[i])
+                                    kick_rand=t.kick_rand[i])
         self.referee.kicked(side)
+        if intentional:
+            self.tackle_left[i] = 0
+            self.tackle_left[holders] = np.maximum(self.tackle_left[holders], p.foul_cycles)
+            self._charged[holders] = True
+            accel[holders] = 0.0  # a charged holder's dash of this cycle does not act either
+        if self.referee.play_mode != "play_on":
+            return
+        if intentional:
+            if self.rng.random() < t.foul_detect_probability[i]:
+                self._foul = (side, f.pos[i].copy())
+                if self._is_foul(i, side, kind, detect=False):
+                    self.referee.yellow_cards[side] += 1
+        elif self._is_foul(i, side, kind):
+            self._foul = (side, f.pos[i].copy())
+
+    def _is_foul(self, i: int, side: int, kind: np.ndarray, *, detect: bool = True) -> bool:
+        """The server's ``Referee::checkFoul`` geometry for tackler ``i`` (the foul is called or a card given).
+
+        An opponent that can kick the ball and dashed this cycle stands between the tackler and
+        the ball (not farther than the ball, within the two players' sizes of the line to it), its
+        body within 90 deg of that line; ``detect``: then drawn with the tackler's
+        ``foul_detect_probability`` (accidental fouls).
+        """
+        f, t = self.field, self.types
+        rel_ball = f.pos[BALL] - f.pos[i]
+        ball_dist2 = float(rel_ball @ rel_ball)
+        ang = float(np.arctan2(rel_ball[1], rel_ball[0]))
+        c, s = np.cos(-ang), np.sin(-ang)
+        for j in (range(12, 23) if side == 0 else range(1, 12)):
+            d = f.pos[BALL] - f.pos[j]
+            if float(d @ d) > (t.player_size[j] + self.params.ball_size + t.kickable_margin[j]) ** 2:
+                continue  # cannot kick the ball
+            if kind[j] != DASH:
+                continue  # did not dash
+            rel = f.pos[j] - f.pos[i]
+            if float(rel @ rel) > ball_dist2:
+                continue  # farther than the ball
+            x, y = rel[0] * c - rel[1] * s, rel[0] * s + rel[1] * c
+            if x < 0.0 or abs(y) > t.player_size[j] + t.player_size[i]:
+                continue  # behind the tackler or off the line to the ball
+            if abs(_wrap(f.body[j] - ang)) > np.pi / 2.0:
+                continue  # facing away from the ball's side
+            if not detect or self.rng.random() < t.foul_detect_probability[i]:
+                return True
+        return False
 
     def _sense(self) -> None:
         """Counters, then a see for every observer whose counter reaches its period."""

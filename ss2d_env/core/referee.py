@@ -17,13 +17,16 @@ __all__ = ["Referee", "PLAY_MODES"]
 PLAY_MODES = (
     "before_kick_off", "play_on", "kick_off_l", "kick_off_r", "kick_in_l", "kick_in_r",
     "corner_kick_l", "corner_kick_r", "goal_kick_l", "goal_kick_r", "free_kick_l", "free_kick_r",
-    "drop_ball", "time_over", "other",  # other: a real log's mode we do not play (foul, offside, ...)
+    "drop_ball", "time_over", "other",  # other: a real log's mode we do not play (offside, back pass, ...)
+    "foul_charge_l", "foul_charge_r",  # appended: older episodes' indices keep their meaning
 )
+AFTER_FOUL_WAIT = 30  # [cycles] rcssserver FoulRef: foul_charge lasts this long, then the free kick
 _RESTART_CLEAR = 9.15  # [m] opponents kept away at restarts
 _DROP_BALL_TIME = 100  # [cycles]
 # cycles a set play lasts at least before the taker may kick (players walk to their spots);
 # calibrated so that play_on is ~80 % of a game (real helios-base: 67-71 %, STATS.md)
-SET_PLAY_WAIT = {"kick_off": 40, "kick_in": 20, "corner_kick": 35, "goal_kick": 25, "free_kick": 15}
+SET_PLAY_WAIT = {"kick_off": 40, "kick_in": 20, "corner_kick": 35, "goal_kick": 25, "free_kick": 15,
+                 "foul_charge": 10**9}  # nobody kicks during foul_charge (a kick there is a fault)
 
 
 class Referee:
@@ -38,6 +41,9 @@ class Referee:
         self.restart_side: int | None = None  # 0 left, 1 right: who takes the set play
         self.last_touch: int = 0  # side of the last kicker
         self.goal_events: list[tuple[int, int]] = []  # (cycle, side that scored)
+        self.fouls = [0, 0]  # fouls called against each side
+        self.yellow_cards = [0, 0]  # per side (a second yellow is not sent off: not modelled)
+        self.goalie_free_kick = False  # the current free kick follows a goalie's catch (the goalie takes it)
 
     @property
     def half(self) -> int:
@@ -60,6 +66,11 @@ class Referee:
         bx, by = pos[0]
         if self.set_play():
             self.mode_cycles += 1
+            if self.play_mode.startswith("foul_charge"):
+                if self.mode_cycles > AFTER_FOUL_WAIT:  # FoulRef::analyse: the fouled side's free kick
+                    fouled = self.restart_side
+                    self.restart("free_kick_" + "lr"[fouled], fouled)
+                return None
             if self.mode_cycles > _DROP_BALL_TIME:
                 self.play_mode = "play_on"
                 self.restart_side = None
@@ -89,9 +100,23 @@ class Referee:
             return self.play_mode
         return None
 
+    def foul_charge(self, side: int, pos: np.ndarray, vel: np.ndarray, where) -> None:
+        """A foul by ``side`` (rcssserver ``FoulRef::callFoul``).
+
+        ``foul_charge_<side>`` for 30 cycles, then the other side's free kick; the ball is placed
+        where the tackler stood (within the pitch).
+        """
+        p = self.params
+        self.fouls[side] += 1
+        self.restart("foul_charge_" + "lr"[side], 1 - side)
+        hx, hy = p.pitch_length / 2.0, p.pitch_width / 2.0
+        pos[0] = (float(np.clip(where[0], -hx, hx)), float(np.clip(where[1], -hy, hy)))
+        vel[0] = 0.0
+
     def goalie_catch(self, side: int, pos: np.ndarray, vel: np.ndarray, goalie: int) -> None:
         """A caught ball becomes a free kick of the goalie's side, ball at the goalie's feet."""
         self.restart("free_kick_" + "lr"[side], side)
+        self.goalie_free_kick = True
         ahead = 1.0 if side == 0 else -1.0
         pos[0] = pos[goalie] + (ahead * 0.7, 0.0)
         vel[0] = 0.0
@@ -125,3 +150,4 @@ class Referee:
         self.play_mode = mode
         self.restart_side = side
         self.mode_cycles = 0
+        self.goalie_free_kick = False

@@ -69,7 +69,7 @@ class SS2DVisionParallelEnv(ParallelEnv):
     error [m] of its estimator's beliefs. ``info[agent]["true_state"]`` holds the truth.
 
     ## State (centralised critics)
-    ``state()`` is the true state as float32 ``state_space = Box(154,)``: for each of the 23
+    ``state()`` is the true state as float32 ``state_space = Box(156,)``: for each of the 23
     objects (ball, left_1..11, right_1..11) ``x, y`` [m], ``vx, vy`` [m/cycle], ``body`` [rad,
     global], ``neck`` [rad, relative to the body] (0 for the ball), in the global rcssserver frame
     (clipped to the space: |x| <= 60, |y| <= 40, |v| <= 3); then a one-hot of the play mode over

@@ -283,9 +283,11 @@ class TeamPair:
     def _tackles(self, kind, power, direction, can, ball_pos, mates_pos, mates_body, opp_pos, dball) -> None:
         """Tackle when an opponent can kick the ball, we cannot, and the tackle would succeed 90 % of the time.
 
-        Failure probability rcssserver's ``(x / tackle_dist)^6 + (|y| / tackle_width)^6`` of the ball
-        in the body frame (ball ahead only); the tackle aims at the opponent goal (power = the
-        angle relative to the body, protocol >= 12). Goalies never tackle.
+        As helios-base, with the foul flag (``(tackle DIR on)``: ``direction`` 1): against a ball
+        holder the failure probability is rcssserver's ``(x / tackle_dist)^e + (|y| / tackle_width)^e``
+        with the foul exponent ``e`` = 10 (ball in the body frame, ahead only); the tackle aims at
+        the opponent goal (power = the angle relative to the body, protocol >= 12). Goalies never
+        tackle.
         """
         p = self.params
         opp_ball = np.hypot(*(opp_pos - ball_pos[:, None, :]).transpose(2, 0, 1))  # (2, 11)
@@ -297,15 +299,15 @@ class TeamPair:
         x = rel[..., 0] * c + rel[..., 1] * s
         y = -rel[..., 0] * s + rel[..., 1] * c
         with np.errstate(divide="ignore"):
-            fail = np.where(x > 0.0, (x / p.tackle_dist) ** p.tackle_exponent
-                            + (np.abs(y) / p.tackle_width) ** p.tackle_exponent, np.inf)
+            fail = np.where(x > 0.0, (x / p.tackle_dist) ** p.foul_exponent
+                            + (np.abs(y) / p.tackle_width) ** p.foul_exponent, np.inf)
         go = opp_has[:, None] & ~can & (fail < 0.1) & self._not_goalie & (dball < p.tackle_dist + 0.5)
         if not go.any():
             return
         to_goal = np.arctan2(-mates_pos[..., 1], 52.5 - mates_pos[..., 0])
         kind[go] = TACKLE
         power[go] = np.rad2deg(_wrap(to_goal - mates_body))[go]
-        direction[go] = 0.0
+        direction[go] = 1.0  # the foul flag
 
     def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
                       see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
