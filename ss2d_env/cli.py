@@ -194,7 +194,8 @@ def _generate(args) -> int:
 
         require("ray", "ray", what="ss2d generate --backend ray")
     res = generate(args.games, args.out, teams=args.teams, workers=args.workers, seed=args.seed,
-                   cycles=args.cycles, backend=args.backend, ray_address=args.ray_address)
+                   cycles=args.cycles, backend=args.backend, ray_address=args.ray_address,
+                   communication=not args.no_communication)
     print(f"{res['generated']} games written ({res['skipped_existing']} already there) to {args.out} "
           f"in {res['wall_s']} s with {res['workers']} workers"
           + (f": {res['games_per_minute']} games/minute" if res["games_per_minute"] else ""))
@@ -230,7 +231,8 @@ def _pipeline(args) -> int:
     from .study.pipeline import format_pipeline, run_pipeline
 
     res = run_pipeline(args.out, games=args.games, test_games=args.test_games, cycles=args.cycles,
-                       epochs=args.epochs, seed=args.seed, workers=args.workers)
+                       epochs=args.epochs, seed=args.seed, workers=args.workers,
+                       communication=not args.no_communication)
     print(format_pipeline(res, args.out))
     return 0
 
@@ -442,6 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="where games run: a local process pool, or Ray (needs the ray extra)")
     p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
+    p.add_argument("--no-communication", action="store_true",
+                   help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
 
     from estimators.base import learned_estimators
 
@@ -480,6 +484,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=positive_int, default=6, help="most training epochs per model")
     p.add_argument("--seed", type=int, default=0, help="seed of the games, splits and weights")
     p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
+    p.add_argument("--no-communication", action="store_true",
+                   help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
 
     rcg = _command(sub, "rcg", "rcssserver game logs: sensor replay, beliefs, study replay, export")
     rsub = rcg.add_subparsers(dest="action", required=True, metavar="ACTION")

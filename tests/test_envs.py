@@ -248,7 +248,7 @@ def test_parallel_state_is_the_truth():
     for _ in range(45):
         env.step({})
     s, m = env.state(), env.match
-    assert s.dtype == np.float32 and s.shape == env.state_space.shape == (STATE_SIZE,) == (156,)  # 15 + 2 foul_charge play modes one-hot
+    assert s.dtype == np.float32 and s.shape == env.state_space.shape == (STATE_SIZE,) == (156,)
     assert env.state_space.contains(s)
     rows = s[:23 * 6].reshape(23, 6)
     f = m.field

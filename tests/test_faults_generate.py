@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ss2d_env.io.episodes import read_episode
@@ -293,3 +294,19 @@ def test_from_rcg_refuses_a_folder_of_simulated_games_and_is_locked(tmp_path):
     assert res["episodes"] == 2 and json.loads((tmp_path / "real" / "dataset.json").read_text())["parts"] == 2
     with pytest.raises(ValueError, match="kind 'ss2d generate --from-rcg'"):  # and the other way round
         generate(1, tmp_path / "real", cycles=20, workers=1, progress=False)
+
+
+def test_communication_is_part_of_the_run_and_of_the_games(tmp_path):
+    from ss2d_env.io.episodes import read_episode
+
+    on, off = tmp_path / "on", tmp_path / "off"
+    generate(1, on, cycles=30, seed=4, workers=1, progress=False)
+    generate(1, off, cycles=30, seed=4, workers=1, progress=False, communication=False)
+    a, b = read_episode(on / "game_00000.npz"), read_episode(off / "game_00000.npz")
+    assert a.meta["communication"] is True and b.meta["communication"] is False
+    assert "heard_speaker" in a.arrays and "heard_speaker" not in b.arrays
+    np.testing.assert_array_equal(a.arrays["pos"], b.arrays["pos"])  # the same game: hearing changes beliefs only
+    with pytest.raises(ValueError, match="communication"):
+        generate(1, on, cycles=30, seed=4, workers=1, progress=False, communication=False)
+    with pytest.raises(ValueError, match="communication must be True or False"):
+        generate(1, tmp_path / "x", cycles=30, seed=4, workers=1, progress=False, communication="yes")

@@ -51,7 +51,7 @@ __all__ = ["game_seed", "generate", "parse_teams", "generate_from_rcg", "run_ide
 
 KIND = "ss2d generate"
 KIND_RCG = "ss2d generate --from-rcg"
-_IDENTITY = ("kind", "version", "package_version", "seed", "cycles", "teams", "params")
+_IDENTITY = ("kind", "version", "package_version", "seed", "cycles", "teams", "communication", "params")
 
 
 def _positive_int(name: str, value, *, none_ok: bool = False) -> None:
@@ -134,17 +134,17 @@ def _game_path(out: Path, index: int) -> Path:
     return out / f"game_{index:05d}.npz"
 
 
-def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None) -> dict:
+def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None, communication: bool = True) -> dict:
     """What makes two runs the same data set (stored in ``dataset.json``; compared on resume).
 
     ``cycles`` is resolved (None -> the params' ``game_cycles``); the dict is JSON-normalised.
     """
-    config = MatchConfig(left_team=teams[0], right_team=teams[1], max_cycles=cycles)
+    config = MatchConfig(left_team=teams[0], right_team=teams[1], max_cycles=cycles, communication=communication)
     from ss2d_env import __version__
 
     ident = {"kind": KIND, "version": EPISODE_VERSION, "package_version": __version__, "seed": int(seed),
              "cycles": int(config.max_cycles or config.params.game_cycles), "teams": list(teams),
-             "params": dataclasses.asdict(config.params)}
+             "communication": bool(communication), "params": dataclasses.asdict(config.params)}
     return json.loads(json.dumps(ident))
 
 
@@ -243,7 +243,7 @@ def _play_one(args) -> tuple[int, float]:
 
 def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] = ("possession", "pressing"),
              workers: int | None = None, seed: int = 0, cycles: int | None = None, backend: str = "process",
-             ray_address: str | None = None, progress: bool = True) -> dict:
+             ray_address: str | None = None, progress: bool = True, communication: bool = True) -> dict:
     """Generate games ``0..games-1`` into ``out`` (resuming a run with the same arguments); return a summary.
 
     Args:
@@ -253,6 +253,7 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
         workers: processes (>= 1; None: all cores); the data do not depend on it.
         seed: the run's seed; game ``i`` is seeded ``game_seed(seed, i)``.
         cycles: cycles per game (>= 1; None: a full game, 6000).
+        communication: the teams talk and hear (``MatchConfig.communication``; part of the run's identity).
         backend: ``"process"`` (a local process pool) or ``"ray"``.
         ray_address: ``ray.init(address=...)`` for the ray backend.
         progress: show a progress bar and report regenerated games on stderr.
@@ -277,7 +278,10 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
         raise ValueError(f"teams must be two style names (left, right), got {teams!r}")
     teams = parse_teams(",".join(teams))
     games, seed = int(games), int(seed)
-    ident = run_identity(teams=teams, seed=seed, cycles=None if cycles is None else int(cycles))
+    if not isinstance(communication, (bool, np.bool_)):
+        raise ValueError(f"communication must be True or False, got {communication!r}")
+    ident = run_identity(teams=teams, seed=seed, cycles=None if cycles is None else int(cycles),
+                         communication=bool(communication))
     out = check_output_dir(out)
     with folder_lock(out):
         cleaned = clean_temp_files(out)
@@ -291,7 +295,8 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
             for i, w in regenerated.items():
                 print(f"ss2d generate: regenerating game {i}: {w}", file=sys.stderr)
         workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
-        cfg_dict = {"left_team": teams[0], "right_team": teams[1], "max_cycles": ident["cycles"]}
+        cfg_dict = {"left_team": teams[0], "right_team": teams[1], "max_cycles": ident["cycles"],
+                    "communication": ident["communication"]}
         tasks = [(i, seed, cfg_dict, str(out)) for i in todo]
         t0 = time.perf_counter()
         bar = tqdm(total=len(todo), desc="games", unit="game", disable=not progress)

@@ -31,8 +31,10 @@ ESTIMATORS = ["last_seen", "helios", "kalman", *SMALL_MODELS]
 
 def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games: int = 2, cycles: int = 3000,
                  epochs: int = 6, seed: int = 0, workers: int | None = None, observers: list[int] | None = None,
-                 progress: bool = True) -> dict:
+                 progress: bool = True, communication: bool = True) -> dict:
     """Generate, train, benchmark; return {"held_out": summary, "unseen_style": summary}.
+
+    ``communication``: the games are played with say/hear (the default, as real games) or sensor-only.
 
     Needs torch, safetensors and matplotlib (``pip install 'ss2d-vision[study]'``): checked first,
     before any game is played (``MissingExtra``).
@@ -46,11 +48,12 @@ def run_pipeline(out: str | Path = "out/pipeline", *, games: int = 8, test_games
     timings = {}
     data = {"train": out / "data" / "train", "test": out / "data" / "test", "unseen": out / "data" / "unseen_style"}
     gen = {
-        "train": generate(games, data["train"], cycles=cycles, seed=seed, workers=workers, progress=progress),
+        "train": generate(games, data["train"], cycles=cycles, seed=seed, workers=workers, progress=progress,
+                          communication=communication),
         "test": generate(test_games, data["test"], cycles=cycles, seed=seed + 1000, workers=workers,
-                         progress=progress),
+                         progress=progress, communication=communication),
         "unseen": generate(test_games, data["unseen"], teams=("possession", "counter"), cycles=cycles,
-                           seed=seed + 2000, workers=workers, progress=progress),
+                           seed=seed + 2000, workers=workers, progress=progress, communication=communication),
     }
     timings["generate_s"] = round(time.perf_counter() - t0, 1)
     ck = out / "checkpoints"
