@@ -56,6 +56,11 @@ MODULES = {
     "sense_body": ("ss2d_env/core/sense_body.py", ["tests/test_sense_body.py"]),
     "match": ("ss2d_env/core/match.py", _MATCH + ["tests/test_episodes.py", "tests/test_belief_play.py"]),
     "scripted": ("ss2d_env/core/teams/scripted.py", _MATCH),
+    "stamina": ("ss2d_env/core/stamina.py", ["tests/test_stamina.py", "tests/test_check_physics.py"]),
+    "collisions": ("ss2d_env/core/collisions.py", ["tests/test_collisions.py"]),
+    # core: hearing
+    "talk": ("ss2d_env/core/teams/talk.py", ["tests/test_talk.py", "tests/test_match_hearing.py"]),
+    "audio": ("ss2d_env/core/audio.py", ["tests/test_audio_channel.py", "tests/test_match_hearing.py"]),
     # core: the senses and the world model
     "sensor": ("ss2d_env/core/sensor.py", _SENSOR),
     "see_message": ("ss2d_env/core/see_message.py", _SENSOR),
