@@ -9,6 +9,10 @@ covariance of its quantisation: along the ray the distance interval's half-width
 too. A sighting outside the 4-sigma gate re-initialises the track (a new identity guess or a kick).
 An unseen player's velocity fades by ``coast_decay`` (0.8) per cycle and is dropped after ``coast``
 (5) cycles (librcsc stops extrapolating there too): a free run rarely lasts.
+Hearing: a position heard this cycle (``Observation.heard_pos``) of an object not seen this cycle
+is a position measurement with ``heard_sigma`` (0.6 m per axis: the say grid, 0.63-1 m, plus the
+speaker's own error), a heard velocity (``heard_vel``) one with ``heard_vel_sigma`` (0.1 m/cycle);
+outside the gate it re-initialises the track, like a sighting.
 ``update(None)``-style missing data simply skips the correction (filterpy's convention).
 """
 
@@ -27,9 +31,12 @@ class Kalman:
     """23 independent 4-state filters, vectorised (fixed 1-D/2-D shapes, no column vectors)."""
 
     def __init__(self, player_accel_sigma: float = 0.35, ball_accel_sigma: float = 0.6,
-                 gate_sigma: float = 4.0, coast: int = 5, coast_decay: float = 0.8) -> None:
-        if min(player_accel_sigma, ball_accel_sigma, gate_sigma) <= 0:
+                 gate_sigma: float = 4.0, coast: int = 5, coast_decay: float = 0.8, heard_sigma: float = 0.6,
+                 heard_vel_sigma: float = 0.1) -> None:
+        if min(player_accel_sigma, ball_accel_sigma, gate_sigma, heard_sigma, heard_vel_sigma) <= 0:
             raise ValueError("Kalman: sigmas must be > 0")
+        self.heard_sigma = heard_sigma
+        self.heard_vel_sigma = heard_vel_sigma
         self.player_accel_sigma = player_accel_sigma
         self.ball_accel_sigma = ball_accel_sigma
         self.gate_sigma = gate_sigma
@@ -80,6 +87,12 @@ class Kalman:
         self.unseen = np.where(seen, 0, self.unseen + 1)
         if seen.any():
             self._correct(obs, seen)
+        if obs.heard_pos is not None:
+            heard = np.isfinite(obs.heard_pos).all(axis=1) & ~seen
+            heard[obs.observer] = False
+            if heard.any():
+                self._hear(obs, heard)
+                self.unseen[heard] = 0  # a heard run is fresh information too
         me = obs.observer
         self.x[me, :2] = obs.pos[me]
         self.x[me, 2:] = np.nan_to_num(obs.vel[me])
@@ -128,6 +141,28 @@ class Kalman:
             Pj = self.P[j]
             Sn = H @ Pj @ H.T + Rn
             K = Pj @ H.T @ np.linalg.inv(Sn)
+            self.x[j] = self.x[j] + K @ (zn - H @ self.x[j])
+            self.P[j] = (np.eye(4) - K @ H) @ Pj
+
+    def _hear(self, obs: Observation, heard: np.ndarray) -> None:
+        """Correct with heard positions (and velocities) as measurements of known noise (see the module doc)."""
+        sp, sv = self.heard_sigma ** 2, self.heard_vel_sigma ** 2
+        for j in np.nonzero(heard)[0]:
+            z = obs.heard_pos[j]
+            v = obs.heard_vel[j] if obs.heard_vel is not None else np.full(2, np.nan)
+            has_v = bool(np.isfinite(v).all())
+            innov = z - self.x[j, :2]
+            S = self.P[j, :2, :2] + np.eye(2) * sp
+            if not self.known[j] or float(innov @ np.linalg.solve(S, innov)) > self.gate_sigma ** 2:
+                self.x[j] = np.r_[z, v if has_v else np.zeros(2)]
+                self.P[j] = np.diag([sp, sp, sv if has_v else 1.0, sv if has_v else 1.0])
+                self.known[j] = True
+                continue
+            H = np.eye(4) if has_v else np.eye(4)[:2]
+            R = np.diag([sp, sp, sv, sv]) if has_v else np.eye(2) * sp
+            zn = np.r_[z, v] if has_v else z
+            Pj = self.P[j]
+            K = Pj @ H.T @ np.linalg.inv(H @ Pj @ H.T + R)
             self.x[j] = self.x[j] + K @ (zn - H @ self.x[j])
             self.P[j] = (np.eye(4) - K @ H) @ Pj
 
