@@ -15,7 +15,7 @@ from .fastmath import clip
 from .params import ServerParams
 
 __all__ = ["turn_neck_to", "Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "TACKLE", "dash_accel",
-           "dash_cost", "dash_direction", "kick_accel", "turn_amount", "kickable", "catch_reach",
+           "dash_cost", "dash_direction", "dash_effect", "kick_accel", "turn_amount", "kickable", "catch_reach",
            "tackle_fail_probability", "tackle_accel"]
 
 NONE, DASH, TURN, KICK, CATCH, TACKLE = 0, 1, 2, 3, 4, 5
@@ -94,8 +94,16 @@ def dash_accel(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np
     given, a player at y < 0 is slowed by ``slowness_on_top_for_*_team``. Both legs get the same
     power and direction, so the body does not turn. Clipped to ``player_accel_max``.
     """
+    return dash_effect(p, body, power, dir_deg, effort, dash_power_rate=dash_power_rate, stamina=stamina,
+                       extra_stamina=extra_stamina, y=y, side=side)[0]
+
+
+def dash_effect(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np.ndarray,
+                effort: np.ndarray | float = 1.0, *, dash_power_rate=None, stamina=None, extra_stamina=None,
+                y=None, side=None) -> tuple[np.ndarray, np.ndarray]:
+    """(acceleration (N, 2) [m/cycle^2], stamina consumed (N,)) of dashes: :func:`dash_accel` and :func:`dash_cost`."""
     d = dash_direction(p, dir_deg)
-    eff_power, _ = dash_cost(p, power, stamina, extra_stamina)
+    eff_power, cost = dash_cost(p, power, stamina, extra_stamina)
     rate = p.dash_power_rate if dash_power_rate is None else dash_power_rate
     mag = np.abs(effort * eff_power * _dir_rate(p, d) * rate)
     if y is not None and side is not None:
@@ -103,8 +111,8 @@ def dash_accel(p: ServerParams, body: np.ndarray, power: np.ndarray, dir_deg: np
         mag = np.where(np.asarray(y) < 0.0, mag / slow, mag)
     mag = np.minimum(mag, p.player_accel_max)
     ang = body + np.deg2rad(d)
-    sign = np.where(eff_power < 0.0, -1.0, 1.0)
-    return np.stack([sign * mag * np.cos(ang), sign * mag * np.sin(ang)], axis=-1)
+    mag = np.where(eff_power < 0.0, -mag, mag)
+    return np.stack([mag * np.cos(ang), mag * np.sin(ang)], axis=-1), cost
 
 
 def turn_amount(p: ServerParams, moment_deg: np.ndarray, speed: np.ndarray,

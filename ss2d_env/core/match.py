@@ -19,8 +19,7 @@ from .commands import (
     TACKLE,
     TURN,
     catch_reach,
-    dash_accel,
-    dash_cost,
+    dash_effect,
     kick_accel,
     kickable,
     tackle_accel,
@@ -314,11 +313,9 @@ class Match:
         dash = kind == DASH
         if dash.any():
             # computed for everyone, kept for the dashers: cheaper than indexing the subsets
-            accel = np.where(dash[:, None], dash_accel(p, f.body, power, direction, en.effort,
-                                                       dash_power_rate=t.dash_power_rate, stamina=en.stamina,
-                                                       extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE),
-                             0.0)
-            _, cost = dash_cost(p, power, en.stamina, t.extra_stamina)
+            a, cost = dash_effect(p, f.body, power, direction, en.effort, dash_power_rate=t.dash_power_rate,
+                                  stamina=en.stamina, extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE)
+            accel = np.where(dash[:, None], a, 0.0)
             en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
         neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
         f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))

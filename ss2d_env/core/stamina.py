@@ -59,17 +59,22 @@ def recover_all(p: ServerParams, effort_max: np.ndarray) -> StaminaState:
 def update_stamina(p: ServerParams, s: StaminaState, stamina_inc_max, effort_min, effort_max) -> None:
     """One end-of-cycle update of ``s`` in place (the rules of the module doc), per the players' types."""
     thr = p.stamina_max
-    low_rec = s.stamina <= p.recover_dec_thr * thr
-    rec = np.where(low_rec & (s.recovery > p.recover_min), s.recovery - p.recover_dec, s.recovery)
-    s.recovery = np.where(low_rec, np.maximum(rec, p.recover_min), rec)
-    low_eff = s.stamina <= p.effort_dec_thr * thr
-    eff = np.where(low_eff & (s.effort > effort_min), s.effort - p.effort_dec, s.effort)
-    eff = np.where(low_eff, np.maximum(eff, effort_min), eff)
-    high = s.stamina >= p.effort_inc_thr * thr
-    s.effort = np.where(high & (eff < effort_max), np.minimum(eff + p.effort_inc, effort_max), eff)
-    inc = np.minimum(s.recovery * stamina_inc_max, p.stamina_max - s.stamina)
+    st = s.stamina
+    low = st <= p.recover_dec_thr * thr
+    if low.any():
+        rec = np.where(low & (s.recovery > p.recover_min), s.recovery - p.recover_dec, s.recovery)
+        s.recovery = np.where(low, np.maximum(rec, p.recover_min), rec)
+    low = st <= p.effort_dec_thr * thr
+    eff = s.effort
+    if low.any():
+        eff = np.where(low & (eff > effort_min), eff - p.effort_dec, eff)
+        eff = np.where(low, np.maximum(eff, effort_min), eff)
+    high = (st >= p.effort_inc_thr * thr) & (eff < effort_max)
+    if high.any():
+        eff = np.where(high, np.minimum(eff + p.effort_inc, effort_max), eff)
+    s.effort = eff
+    inc = np.minimum(s.recovery * stamina_inc_max, p.stamina_max - st)
     if p.stamina_capacity >= 0.0:
         inc = np.minimum(inc, s.capacity)
-    s.stamina = np.minimum(s.stamina + inc, p.stamina_max)
-    if p.stamina_capacity >= 0.0:
         s.capacity = np.maximum(s.capacity - inc, 0.0)
+    s.stamina = np.minimum(st + inc, p.stamina_max)
