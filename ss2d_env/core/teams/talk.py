@@ -122,8 +122,12 @@ class Talk:
         ball_fast = np.hypot(bvel[:, 0], bvel[:, 1]) > 1.0
         # helios-base shouldSayBall: the nearest to the ball after a kick or under pressure, or the
         # supporter of a teammate 1-6 m from the ball while contested
+        # helios-base's "opponent reaches the ball no later than us + 1 cycle" (its intercept table),
+        # approximated by distances at ~1 m per cycle
+        opp_min = np.where(ocnt <= 1, dopp, np.inf).min(axis=1)
+        contested = opp_min <= np.minimum(dself, others) + 1.0
         should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (ball_changed | (opp_near & ball_fast)))
-                            | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (opp_near | ball_changed)))
+                            | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (contested | ball_changed)))
         speak = should.copy()
         senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
         speak[np.array(senders) - 1] = True
