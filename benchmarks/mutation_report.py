@@ -82,6 +82,8 @@ MODULES = {
     "evaluate": ("ss2d_env/study/evaluate.py", _BENCH),
 }
 CAUGHT = {"killed", "timeout", "segfault", "caught by type check"}
+# numba cannot compile mutmut's trampolines: these modules run their pure-Python twin under mutation
+MODULE_ENV = {"collisions": {"SS2D_KERNELS": "numpy"}}
 
 
 def _status(code) -> str:
@@ -131,7 +133,8 @@ def run(stage: str, names: list[str], minutes: float, workers: int) -> None:
         t0 = time.perf_counter()
         with open(work / "mutmut.log", "w") as log:
             proc = subprocess.Popen(["nice", "-n", "19", str(mutmut), "run", "--max-children", str(workers)],
-                                    cwd=work, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+                                    cwd=work, env={**env, **MODULE_ENV.get(name, {})}, stdout=log,
+                                    stderr=subprocess.STDOUT, start_new_session=True)
             try:
                 proc.wait(timeout=minutes * 60)
             except subprocess.TimeoutExpired:
