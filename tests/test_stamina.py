@@ -115,3 +115,25 @@ def test_property_state_stays_in_range(stamina, recovery, capacity, emin, span, 
         assert P.recover_min <= s.recovery[0] <= 1.0
         assert 0.0 <= s.stamina[0] <= P.stamina_max
         assert s.capacity[0] <= before
+
+
+def test_between_the_thresholds_recovery_and_effort_stay():
+    # 4000 is above recover_dec_thr / effort_dec_thr (2400) and below effort_inc_thr (4800): neither
+    # recovery nor effort changes (a falling rule that ignored the threshold would lower them)
+    s = _one(4000.0, effort=0.9, recovery=0.8)
+    assert s.recovery[0] == 0.8 and s.effort[0] == 0.9
+    assert s.stamina[0] == pytest.approx(4000.0 + 0.8 * 45.0)
+
+
+def test_above_the_upper_threshold_effort_rises_by_exactly_effort_inc():
+    s = _one(6000.0, effort=0.9, recovery=0.8)  # stamina high: no fall, a rise of 0.01
+    assert s.effort[0] == pytest.approx(0.91) and s.recovery[0] == 0.8
+
+
+def test_zero_stamina_capacity_means_no_recovery_left():
+    # stamina_capacity 0 (>= 0: limited) and the player's capacity 0: nothing is recovered
+    s = _one(5000.0, capacity=0.0, params=ServerParams(stamina_capacity=0.0))
+    assert s.stamina[0] == 5000.0 and s.capacity[0] == 0.0
+    # a capacity of 0.5 left: the gain is 0.5 and the capacity is used up
+    s = _one(5000.0, capacity=0.5, params=ServerParams(stamina_capacity=0.5))
+    assert s.stamina[0] == pytest.approx(5000.5) and s.capacity[0] == 0.0
