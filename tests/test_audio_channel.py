@@ -306,3 +306,63 @@ DECAY = P.ball_decay  # 0.94
 ])
 def test_ball_velocity_changed(prev, cur, expected):
     assert bool(ball_velocity_changed(np.array(prev), np.array(cur), DECAY)) == expected
+
+
+# ----------------------------------------------------------------------------- survivors of the mutation run
+
+def test_a_message_without_objects_does_not_stop_the_others():
+    # left_2 says only its stamina (no heard object), right_20 a player: right listeners still hear it
+    stamina = sm.encode_say([sm.Stamina(0.5, 4000.0)])
+    player = sm.encode_say([sm.Players(((3, (10.0, 5.0)),))])  # the right speaker's frame: its own unum 3
+    ch = _channel([(2, stamina), (20, player)], {})
+    _step(ch)
+    assert ch.heard_speaker[5] == 2 and np.isnan(ch.heard_pos[5]).all()
+    assert ch.heard_speaker[13] == 20
+    np.testing.assert_allclose(ch.heard_pos[13, 14], (-10.0, -5.0), atol=HALF_P)  # right_3, rotated 180 deg
+
+
+def test_a_self_item_tells_of_the_speaker():
+    # S carries no number: the decoder takes the speaker's (left_6), heard by its teammates
+    text = sm.encode_say([sm.Self(6, (-12.0, 4.0), 30.0, 6000.0)])
+    ch = _channel([(6, text)], {})
+    _step(ch)
+    assert ch.heard_speaker[3] == 6 and ch.heard_from[3, 6] == 6
+    np.testing.assert_allclose(ch.heard_pos[3, 6], (-12.0, 4.0), atol=0.4)
+
+
+def test_exactly_audio_cut_dist_is_heard():
+    ch = _channel([(9, TEXT)], {9: (0.0, 0.0), 2: (30.0, 40.0), 3: (30.0, 40.0001)})  # 50 m and a hair more
+    heard = ch.deliver()
+    assert heard[2] == 9 and heard[3] == NO_SPEAKER
+
+
+def test_the_channel_uses_its_rules():
+    from ss2d_env.core.hear import HearRules
+
+    ch = AudioChannel(P, np.random.default_rng(0), HearRules(audio_cut_dist=10.0))
+    ch.pending = [(9, TEXT)]
+    ch.pending_pos = np.zeros((23, 2))
+    ch.pending_pos[2] = (20.0, 0.0)
+    assert ch.deliver()[2] == NO_SPEAKER and ch.deliver()[3] == 9
+
+
+def test_step_passes_the_play_mode_to_the_talk():
+    # cycle 0, ball at x = 0: in play_on the left goalie is skipped (the sender is unum 2), else unum 1
+    speakers = {}
+    for play_on in (True, False):
+        ch = AudioChannel(P, np.random.default_rng(0))
+        tr = Tracker(P, np.arange(1, 23))
+        tr.set_self(np.zeros((23, 2)), np.zeros((23, 2)), np.zeros(23))
+        ch.step(tr, 0, play_on, np.zeros((23, 2)), np.zeros((23, 2)), np.zeros(23), np.full(23, 8000.0), False)
+        speakers[play_on] = {s for s, _ in ch.pending}
+    assert 2 in speakers[True] and 1 not in speakers[True]
+    assert 1 in speakers[False]
+
+
+def test_the_says_positions_are_a_copy():
+    ch = AudioChannel(P, np.random.default_rng(0))
+    tr = Tracker(P, np.arange(1, 23))
+    pos = np.zeros((23, 2))
+    ch.step(tr, 0, True, pos, np.zeros((23, 2)), np.zeros(23), np.full(23, 8000.0), False)
+    pos[:] = 99.0  # the field moves on in place
+    assert (ch.pending_pos == 0.0).all()
