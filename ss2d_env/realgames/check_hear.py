@@ -254,7 +254,6 @@ def _same(m: tuple[int, str, int], h: HeardMessage, dir_err: list) -> bool:
 
 def _observer(game: _Game, name: str, path: Path) -> dict:
     me = parse_observer(name) - 1  # object index (ball 0) -> player id 0..21
-    mine = me // 11
     real, real_self, other_frames = defaultdict(list), defaultdict(list), 0
     n_frames = len(game.xy)
     for h in read_heard(path):
@@ -273,27 +272,7 @@ def _observer(game: _Game, name: str, path: Path) -> dict:
             real_self[h.frame].append(h.text)
     n = defaultdict(int)
     dir_err = []
-    cap = (game.rules.hear_max, game.rules.hear_max)
-    focus, ear = None, (True, True)
-    for k, st in enumerate(game.stamps[:-1]):
-        focus = game.focus.get(st, {}).get(me, focus)
-        ear = game.ear.get(st, {}).get(me, ear)
-        nxt = game.stamps[k + 1]
-        cap = (update_capacity(cap[0], game.rules), update_capacity(cap[1], game.rules))
-        says = game.says.get(st, [])
-        f_say, f_hear = game.frame_of.get(st), game.frame_of.get(nxt)
-        f_pos = f_say if f_say is not None else f_hear
-        mate_says = []
-        if says and f_pos is not None:
-            ids = np.array([s[0] for s in says])
-            ok = hear_candidates(game.xy[f_pos, ids], ids // 11, ids, game.xy[f_pos, me], mine, me,
-                                 ear=(ear[mine], ear[1 - mine]), rules=game.rules)
-            mate_says = [says[i] for i in np.flatnonzero(ok) if ids[i] // 11 == mine]
-        slots, left = full_slots(cap[0], game.rules)
-        d = deliver([s[0] for s in mate_says], focus, slots)
-        delivered = len(d.sure) + d.n_draw
-        if delivered:
-            cap = (left + (slots - delivered) * game.rules.hear_decay, cap[1])
+    for _st, _nxt, f_hear, says, mate_says, d, focus in _steps(game, me):
         if f_hear is None:
             continue
         if game.rcg_attention and f_hear in game.rcg_attention:
@@ -351,6 +330,38 @@ def _observer(game: _Game, name: str, path: Path) -> dict:
     }
 
 
+def _steps(game: _Game, me: int):
+    """The hearing rules for listener ``me`` (player id 0..21), step by step.
+
+    Yields ``(step, next step, frame the next step is heard in (or None), the step's says, the
+    teammate says the listener caches (in range, ear on), the Delivery, the attention focus)``;
+    the team capacity is updated as the server does (the delivered count, random picks included).
+    """
+    mine = me // 11
+    cap = (game.rules.hear_max, game.rules.hear_max)
+    focus, ear = None, (True, True)
+    for k, st in enumerate(game.stamps[:-1]):
+        focus = game.focus.get(st, {}).get(me, focus)
+        ear = game.ear.get(st, {}).get(me, ear)
+        nxt = game.stamps[k + 1]
+        cap = (update_capacity(cap[0], game.rules), update_capacity(cap[1], game.rules))
+        says = game.says.get(st, [])
+        f_say, f_hear = game.frame_of.get(st), game.frame_of.get(nxt)
+        f_pos = f_say if f_say is not None else f_hear
+        mate_says = []
+        if says and f_pos is not None:
+            ids = np.array([s[0] for s in says])
+            ok = hear_candidates(game.xy[f_pos, ids], ids // 11, ids, game.xy[f_pos, me], mine, me,
+                                 ear=(ear[mine], ear[1 - mine]), rules=game.rules)
+            mate_says = [says[i] for i in np.flatnonzero(ok) if ids[i] // 11 == mine]
+        slots, left = full_slots(cap[0], game.rules)
+        d = deliver([s[0] for s in mate_says], focus, slots)
+        delivered = len(d.sure) + d.n_draw
+        if delivered:
+            cap = (left + (slots - delivered) * game.rules.hear_decay, cap[1])
+        yield st, nxt, f_hear, says, mate_says, d, focus
+
+
 def model_heard(game_dir: str | Path, listener: str, *, seed: int = 0) -> list[HeardMessage]:
     """What ``listener`` (``"l_9"``) would have heard by the hearing rules, from the rcl's says and the rcg's states.
 
@@ -362,31 +373,12 @@ def model_heard(game_dir: str | Path, listener: str, *, seed: int = 0) -> list[H
     """
     game = _load_game(Path(game_dir))
     me = parse_observer(listener) - 1
-    mine = me // 11
     rng = np.random.default_rng(seed)
     out: list[HeardMessage] = []
-    cap = (game.rules.hear_max, game.rules.hear_max)
-    focus, ear = None, (True, True)
-    for k, st in enumerate(game.stamps[:-1]):
-        focus = game.focus.get(st, {}).get(me, focus)
-        ear = game.ear.get(st, {}).get(me, ear)
-        nxt = game.stamps[k + 1]
-        cap = (update_capacity(cap[0], game.rules), update_capacity(cap[1], game.rules))
-        says = game.says.get(st, [])
-        f_say, f_hear = game.frame_of.get(st), game.frame_of.get(nxt)
-        f_pos = f_say if f_say is not None else f_hear
-        if not says or f_pos is None or f_hear is None:
+    for _st, nxt, f_hear, _says, mate_says, d, _focus in _steps(game, me):
+        if f_hear is None or not mate_says:
             continue
-        ids = np.array([s[0] for s in says])
-        ok = hear_candidates(game.xy[f_pos, ids], ids // 11, ids, game.xy[f_pos, me], mine, me,
-                             ear=(ear[mine], ear[1 - mine]), rules=game.rules)
-        mate_says = [says[i] for i in np.flatnonzero(ok) if ids[i] // 11 == mine]
-        slots, left = full_slots(cap[0], game.rules)
-        d = deliver([s[0] for s in mate_says], focus, slots)
-        got = draw(d, rng)
-        if got:
-            cap = (left + (slots - len(got)) * game.rules.hear_decay, cap[1])
-        for i in got:
+        for i in draw(d, rng):
             who, text = mate_says[i]
             direction = int(hear_direction(game.xy[f_hear, me], game.body[f_hear, me], game.xy[f_hear, who])[0])
             out.append(HeardMessage(f_hear, nxt[0], nxt[1], "our", direction, who % 11 + 1, text, 0))
