@@ -205,8 +205,8 @@ class Talk:
         else:
             return ""
         text = _encode(items)
-        if text and sm.SAY_MSG_SIZE - len(text) >= 2:
-            text = _encode(items + [sm.Stamina(stamina / p.stamina_max, stamina)]) or text
+        if text and sm.SAY_MSG_SIZE - len(text) >= 2:  # items are written one after another: append it
+            text += _encode([sm.Stamina(stamina / p.stamina_max, stamina)], max_len=sm.SAY_MSG_SIZE - len(text))
         if text:
             last[told] = cycle
         return text
@@ -217,8 +217,8 @@ def _norm(deg: float) -> float:
     return 180.0 if deg == -180.0 else deg
 
 
-def _encode(items) -> str:
+def _encode(items, max_len: int = sm.SAY_MSG_SIZE) -> str:
     try:
-        return sm.encode_say(items)
+        return sm.encode_say(items, max_len=max_len)
     except ValueError:
         return ""
