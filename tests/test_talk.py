@@ -258,3 +258,72 @@ def test_attention_nearest_teammate_too_far_from_listener_means_current_sender()
     att = _attention(*_attention_world({5: (15.0, 0.0), 6: (0.0, 0.0)}, listener_xy=(-35.0, 0.0),
                                        ball_xy=(10.0, 0.0)))
     assert att[3] == 9
+
+
+# ----------------------------------------------------------------------------- who else speaks: ball sayers
+
+def _ball_scene(speaker=5, mate_d=None, opp=None, ball_v=(0.5, 0.0), mate_kick=False):
+    """left_<speaker> 3 m from the ball at (0, 0), which it sees with its velocity; cycle 10's senders are
+    left_2 / right_22 (ball at x 0). ``mate_d``: a teammate (left_7) that far from the ball (seen);
+    ``opp``: an opponent (right_15) at that position (seen); ``mate_kick``: left_7 can kick it."""
+    pos, vel, body, stamina = _state()
+    pos[0] = (0.0, 0.0)
+    pos[speaker] = (-3.0, 0.0)
+    tr = _tracker(pos, vel, body)
+    _seen(tr, speaker, 0, (0.0, 0.0), v=ball_v)
+    if mate_kick:
+        _seen(tr, speaker, 7, (0.5, 0.0))
+    elif mate_d is not None:
+        _seen(tr, speaker, 7, (mate_d, 0.0))
+    if opp is not None:
+        _seen(tr, speaker, 15, opp)
+    return tr, pos, vel, body, stamina
+
+
+def test_the_nearest_to_the_ball_speaks_after_a_kick_only():
+    tr, pos, vel, body, st = _ball_scene()
+    kicked, _ = Talk(P).decide(10, True, tr, pos, vel, body, True, st)
+    quiet, _ = Talk(P).decide(10, True, tr, pos, vel, body, False, st)
+    assert 5 in _speakers(kicked) and 5 not in _speakers(quiet)
+    text = dict(kicked)[5]
+    assert text[0] == "B"  # the ball first (priority 1000 after a kick), with a player
+
+
+def test_the_nearest_speaks_when_a_fast_ball_is_under_pressure():
+    # no kick, but the ball runs faster than 1 m/cycle and an opponent is within 2 m of it
+    tr, pos, vel, body, st = _ball_scene(ball_v=(1.5, 0.0), opp=(1.5, 0.0))
+    assert 5 in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+    tr, pos, vel, body, st = _ball_scene(ball_v=(0.9, 0.0), opp=(1.5, 0.0))  # slow ball: quiet
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+    tr, pos, vel, body, st = _ball_scene(ball_v=(1.5, 0.0), opp=(2.5, 0.0))  # nobody within 2 m: quiet
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+
+
+def test_a_supporter_speaks_when_the_ball_is_contested():
+    # left_7 is 2 m from the ball (1..6 m), left_5 3 m: left_5 is within 3 m of the nearest, so it also
+    # counts as "nearest"; put left_5 farther (10 m) to test the supporter rule alone
+    pos, vel, body, st = _state()
+    pos[0], pos[5] = (0.0, 0.0), (-10.0, 0.0)
+    tr = _tracker(pos, vel, body)
+    _seen(tr, 5, 0, (0.0, 0.0), v=(0.3, 0.0))
+    _seen(tr, 5, 7, (2.0, 0.0))
+    _seen(tr, 5, 15, (2.5, 0.0))  # an opponent no farther than our nearest + 1 m: contested
+    assert 5 in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+    _seen(tr, 5, 15, (3.5, 0.0))  # 3.5 > 2.0 + 1: not contested
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+    _seen(tr, 5, 7, (0.8, 0.0))  # the teammate 0.8 m from the ball (< 1 m) and the opponent at 1.5 m:
+    _seen(tr, 5, 15, (1.5, 0.0))  # contested, but 0.8 m is within the kickable area -> the ball is not sayable
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, False, st)[0])
+
+
+def test_no_ball_sayer_when_a_teammate_can_kick():
+    tr, pos, vel, body, st = _ball_scene(mate_kick=True)
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, True, st)[0])
+
+
+def test_no_ball_sayer_without_the_balls_velocity():
+    tr, pos, vel, body, st = _ball_scene()
+    tr.counts[2, 4, 0] = 2  # left_5's ball velocity 2 cycles old
+    assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, True, st)[0])
+    tr.counts[2, 4, 0] = 1  # 1 cycle old: still sayable (seenVelCount <= 1)
+    assert 5 in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, True, st)[0])
