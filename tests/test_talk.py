@@ -327,3 +327,15 @@ def test_no_ball_sayer_without_the_balls_velocity():
     assert 5 not in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, True, st)[0])
     tr.counts[2, 4, 0] = 1  # 1 cycle old: still sayable (seenVelCount <= 1)
     assert 5 in _speakers(Talk(P).decide(10, True, tr, pos, vel, body, True, st)[0])
+
+
+def test_the_nearest_speaks_when_its_own_belief_of_the_ball_velocity_changes():
+    # no kick reported by the match, but left_5's believed ball velocity jumps from 0.3 to 0.8 m/cycle
+    # (faster by more than 0.1) between two cycles: helios-base compares wm.ball() with wm.prevBall()
+    talk = Talk(P)
+    tr, pos, vel, body, st = _ball_scene(ball_v=(0.3, 0.0))
+    assert 5 not in _speakers(talk.decide(10, True, tr, pos, vel, body, False, st)[0])
+    _seen(tr, 5, 0, (0.0, 0.0), v=(0.8, 0.0))
+    assert 5 in _speakers(talk.decide(11, True, tr, pos, vel, body, False, st)[0])
+    _seen(tr, 5, 0, (0.0, 0.0), v=(0.8 * 0.94, 0.0))  # then it only decays: quiet again
+    assert 5 not in _speakers(talk.decide(12, True, tr, pos, vel, body, False, st)[0])

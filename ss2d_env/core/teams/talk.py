@@ -83,10 +83,13 @@ class Talk:
         self.params = params
         self.last_said = np.full((2, 23), -COUNT_MAX, dtype=np.int64)  # per team, per object
         self._kick_area = params.player_size + params.ball_size + params.kickable_margin
+        self._prev_ball_vel = np.zeros((22, 2))  # each player's believed ball velocity last cycle
+        self._prev_vel_valid = np.zeros(22, dtype=bool)
 
     def reset(self) -> None:
         """Forget what was said (a new game)."""
         self.last_said[:] = -COUNT_MAX
+        self._prev_vel_valid[:] = False
 
     @staticmethod
     def current_sender(side: int, cycle: int, play_on: bool, ball_x_own: float) -> int:
@@ -120,20 +123,27 @@ class Talk:
         opp_near = ((dopp < _OPP_REACH) & (ocnt <= 1)).any(axis=1)
         bvel = tracker.vel[:, 0]
         ball_fast = np.hypot(bvel[:, 0], bvel[:, 1]) > 1.0
+        # helios-base's "ball velocity changed" on each player's own belief (wm.ball() vs wm.prevBall()),
+        # or the true kick the caller saw
+        fresh = tracker.counts[2, :, 0] <= 1
+        changed = ball_changed | (fresh & self._prev_vel_valid & _vel_changed(self._prev_ball_vel, bvel,
+                                                                              self.params.ball_decay))
+        self._prev_ball_vel = np.where(fresh[:, None], bvel, self._prev_ball_vel)
+        self._prev_vel_valid = fresh
         # helios-base shouldSayBall: the nearest to the ball after a kick or under pressure, or the
         # supporter of a teammate 1-6 m from the ball while contested
         # helios-base's "opponent reaches the ball no later than us + 1 cycle" (its intercept table),
         # approximated by distances at ~1 m per cycle
         opp_min = np.where(ocnt <= 1, dopp, np.inf).min(axis=1)
         contested = opp_min <= np.minimum(dself, others) + 1.0
-        should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (ball_changed | (opp_near & ball_fast)))
-                            | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (contested | ball_changed)))
+        should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (changed | (opp_near & ball_fast)))
+                            | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (contested | changed)))
         speak = should.copy()
         senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
         speak[np.array(senders) - 1] = True
         says = []
         for r in np.nonzero(speak)[0]:
-            text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), ball_changed,
+            text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), bool(changed[r]),
                                  float(stamina[r + 1]), should_say_ball=bool(should[r]))
             if text:
                 says.append((int(r) + 1, text))
@@ -210,6 +220,17 @@ class Talk:
         if text:
             last[told] = cycle
         return text
+
+
+def _vel_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndarray:
+    """Per row, ``core.audio.ball_velocity_changed``.
+
+    Faster by 0.1, below half the decayed speed, or turned by more than 20 deg [m/cycle, deg].
+    """
+    ps, cs = np.hypot(prev[:, 0], prev[:, 1]), np.hypot(cur[:, 0], cur[:, 1])
+    turn = np.degrees(np.arctan2(cur[:, 1], cur[:, 0]) - np.arctan2(prev[:, 1], prev[:, 0]))
+    turn = np.abs((turn + 180.0) % 360.0 - 180.0)
+    return (cs > ps + 0.1) | ((ps > 0.5) & (cs < ps * decay * 0.5)) | ((ps > 0.5) & (cs > 0.0) & (turn > 20.0))
 
 
 def _norm(deg: float) -> float:
