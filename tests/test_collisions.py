@@ -287,3 +287,32 @@ def test_same_step_collision_velocity_after_decay():
     np.testing.assert_allclose(f.pos[1], (0.45 - EPS, 0.0), atol=1e-12)
     np.testing.assert_allclose(f.vel[1], (-0.1 * 0.4 * 0.5, 0.0), atol=1e-15)
     assert f.player_collided[1] and f.player_collided[2] and not f.ball_collided.any()
+
+
+# ---------------------------------------------------------------- survivors of the mutation run
+
+def test_a_player_between_two_goes_to_the_mean_of_its_two_collision_positions(res):
+    # ball far away; players B (0.55) between A (0) and C (1.1): each pair overlaps by 0.05. In every pass
+    # B gets two positions, symmetric about 0.55: their mean keeps B at 0.55 exactly; A and C move apart
+    # symmetrically (an overwrite instead of a sum, a count of 1 or a product would move B)
+    pos = _objs((50.0, 30.0), (0.0, 0.0), (0.55, 0.0), (1.1, 0.0))
+    passes, col, _, pl_col = res(pos, [BALL_SIZE, PLAYER, PLAYER, PLAYER])
+    assert pos[2, 0] == pytest.approx(0.55, abs=1e-12) and pos[2, 1] == 0.0
+    assert pos[1, 0] + pos[3, 0] == pytest.approx(1.1, abs=1e-9)
+    assert pos[1, 0] < -0.024 and pos[3, 0] > 1.124  # the first pass alone moves them by 0.025
+    assert col.tolist() == [False, True, True, True] and pl_col.tolist() == [False, True, True, True]
+
+
+def test_the_ball_between_two_players_goes_to_the_mean(res):
+    # the ball at 0 between players at -0.35 and +0.35 (each 0.035 too close): symmetric, it stays
+    pos = _objs((0.0, 0.0), (-0.35, 0.0), (0.35, 0.0))
+    res(pos, [BALL_SIZE, PLAYER, PLAYER])
+    assert pos[0, 0] == pytest.approx(0.0, abs=1e-12)
+    assert pos[1, 0] < -0.35 and pos[2, 0] > 0.35 and pos[1, 0] == pytest.approx(-pos[2, 0], abs=1e-12)
+
+
+def test_a_player_on_the_ball_outside_play_on_goes_along_x_by_size_sum_plus_eps(res):
+    pos = _objs((3.0, -1.0), (3.0, -1.0))
+    res(pos, [BALL_SIZE, PLAYER], play_on=False)
+    assert pos[0].tolist() == [3.0, -1.0]
+    assert pos[1, 0] == 3.0 + (BALL_SIZE + PLAYER) + EPS and pos[1, 1] == -1.0
