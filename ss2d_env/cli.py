@@ -528,8 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--score-frames", type=_frames, default=None, metavar="FIRST:STOP",
                    help="score only these frames (e.g. the second half; default: all)")
     p.add_argument("--hear", choices=("auto", "recorded", "model", "off"), default="auto",
-                   help="recorded: the observer's heard_<side>_<unum>.txt.gz (auto: where there is one); model: "
-                   "what the hearing rules deliver from the rcl's says (for games without heard files)")
+                   help="recorded: the observer's heard_<side>_<unum>.txt.gz; model: what the hearing rules "
+                   "deliver from the rcl's says; auto: recorded where there is a file, else model")
     p.add_argument("--sight-only-tracker", action="store_true",
                    help="diagnostic: the tracker does not hear (only the estimators get the heard fields)")
     p = _command(rsub, "stats", "the statistics of STATS.md (speeds, views, neck, spread, goals) of game logs",

@@ -323,9 +323,16 @@ def test_default_hears_where_a_file_exists(tmp_path):
     (game / "heard_r_1.txt.gz").unlink()
     s = compare_beliefs(game, ["l_9", "r_1"], ["helios"], tmp_path / "out", progress=False, score_frames=(0, 50))
     assert s["hearing"]["l_9"]["mode"] == "recorded"
-    assert s["hearing"]["r_1"]["mode"] == "off" and "heard_r_1" in s["hearing"]["r_1"]["note"]
+    # no heard file for r_1: the hearing model from the rcl's says (the folder has the rcl)
+    assert s["hearing"]["r_1"]["mode"] == "model" and "heard_r_1" in s["hearing"]["r_1"]["note"]
+    assert s["hearing"]["r_1"]["counts"]["messages"] > 0
     with pytest.raises(ValueError, match="hear must be one of"):
         compare_beliefs(game, ["l_9"], ["helios"], tmp_path / "out2", progress=False, hear="bogus")
+    # without the rcl the default cannot model hearing: off, with a note
+    for f in (game / "raw").glob("game.rcl*"):
+        f.unlink()
+    s = compare_beliefs(game, ["r_1"], ["helios"], tmp_path / "out3", progress=False, score_frames=(0, 50))
+    assert s["hearing"]["r_1"]["mode"] == "off" and "not hearing" in s["hearing"]["r_1"]["note"]
 
 
 def test_the_hearing_model_delivers_what_the_real_player_heard():

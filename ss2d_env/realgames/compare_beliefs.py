@@ -46,6 +46,7 @@ from ss2d_env.realgames.game_dir import (
     observer_files,
     parse_observer,
     rcg_path,
+    rcl_path,
 )
 from ss2d_env.study.accuracy import DIST_BUCKETS, POS_BUCKETS, bucket_table, format_summary, nonfinite_counts
 from ss2d_env.study.evaluate import missing_rows, position_errors
@@ -142,9 +143,20 @@ def _hear_plan(game_dir: Path, names, hear: str | None) -> dict:
             plan[n] = {"mode": "model", "note": "heard by the hearing rules from the rcl's says", "path": None}
         elif n in files:
             plan[n] = {"mode": "recorded", "note": None, "path": files[n]}
+        elif hear is None and _has_rcl(game_dir):
+            plan[n] = {"mode": "model", "note": f"no heard_{n}.txt.gz in {game_dir}: heard by the hearing rules "
+                       "from the rcl's says", "path": None}
         else:
             plan[n] = {"mode": "off", "note": f"no heard_{n}.txt.gz in {game_dir}: not hearing", "path": None}
     return plan
+
+
+def _has_rcl(game_dir: Path) -> bool:
+    try:
+        rcl_path(game_dir)
+    except FileNotFoundError:
+        return False
+    return True
 
 
 def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, *, checkpoint_dir=None,
