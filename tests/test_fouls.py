@@ -130,3 +130,64 @@ def test_a_holder_dashing_through_the_line_to_the_ball_is_an_accidental_foul():
         m.step()
         called += m.referee.fouls[0]
     assert 3 <= called <= 13  # detected with probability 0.5
+
+
+# ---------------------------------------------------------------- the goalie's catch (Player::goalieCatch)
+
+def test_catch_probability_by_hand():
+    from ss2d_env.core.commands import catch_probability
+
+    # type 0 (stretch 1): the 1.2 m x 1 m rectangle ahead along the catch direction, probability 1 inside
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (1.0, 0.4)) == 1.0
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (1.25, 0.0)) == 0.0  # beyond 1.2 m
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (0.5, 0.6)) == 0.0  # wider than 0.5 m
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (-0.1, 0.0)) == 0.0  # behind
+    # catching to the side: direction 90 deg turns the rectangle to +y
+    assert catch_probability(P, (0.0, 0.0), 0.0, 90.0, (0.0, 1.0)) == 1.0
+    assert catch_probability(P, (0.0, 0.0), 0.0, 120.0, (0.0, 1.0)) == 1.0  # clipped to max_catch_angle 90
+    # stretch 1.2: l_max = 1.44, l_min = 0.96; at x = 1.2 the chance is 1 - (1.2 - 0.96) / 0.48 = 0.5
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (1.2, 0.0), stretch=1.2) == pytest.approx(0.5)
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (0.9, 0.0), stretch=1.2) == 1.0
+    assert catch_probability(P, (0.0, 0.0), 0.0, 0.0, (1.45, 0.0), stretch=1.2) == 0.0
+
+
+class _Catch(DecisionHook):
+    """The left goalie (object 1) tries to catch toward ``direction`` every cycle; nobody else acts."""
+
+    def __init__(self, ball, direction=0.0):
+        self.ball, self.direction = ball, direction
+
+    def reset(self, match):
+        """The goalie at (-50, 0) facing +x, the ball where asked, at rest, play_on."""
+        f = match.field
+        f.pos[1], f.body[1] = (-50.0, 0.0), 0.0
+        f.pos[0], f.vel[0] = self.ball, (0.0, 0.0)
+        match.referee.play_mode, match.referee.restart_side = "play_on", None
+
+    def decide(self, match, decide_fn, sign, body, kind, power, direction):
+        """Only the catch."""
+        from ss2d_env.core.commands import CATCH, NONE
+
+        kind[:] = NONE
+        kind[0, 0], direction[0, 0] = CATCH, self.direction
+
+
+def test_a_caught_ball_moves_the_goalie_to_it_and_gives_the_free_kick():
+    m = Match({"max_cycles": 20, "player_types": "default", "communication": False}, seed=0,
+              decision_hook=_Catch((-49.0, 0.3)))
+    m.step()
+    assert m.referee.play_mode == "free_kick_l" and m.referee.goalie_free_kick
+    rel = np.array([-49.0, 0.3]) - np.array([-50.0, 0.0])
+    d = float(np.hypot(*rel))
+    # the goalie stepped to 0.085 + 0.3 from where the ball was, facing it, and stopped (before the move)
+    expect = np.array([-50.0, 0.0]) + rel * (d - 0.385) / d
+    np.testing.assert_allclose(m.field.pos[1], expect, atol=1e-9)
+    assert m.field.body[1] == pytest.approx(np.arctan2(0.3, 1.0))
+
+
+def test_a_catch_outside_the_area_does_nothing_and_the_ban_waits_five_cycles():
+    m = Match({"max_cycles": 20, "player_types": "default", "communication": False}, seed=0,
+              decision_hook=_Catch((-48.0, 0.0)))  # 2 m ahead: beyond the 1.2 m area
+    m.step()
+    assert m.referee.play_mode == "play_on" and m.catch_ban[1] == P.catch_ban_cycle - 1
+    np.testing.assert_allclose(m.field.pos[0], (-48.0, 0.0), atol=1e-9)

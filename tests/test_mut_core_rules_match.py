@@ -187,15 +187,16 @@ def test_kick_out_of_reach_does_nothing():
     assert m.sense_body(9)["counters"]["kick"] == 1  # the command is counted even if it fails
 
 
-@pytest.mark.parametrize("dist, caught", [(1.2, True), (1.35, False)])
+@pytest.mark.parametrize("dist, caught", [(1.19, True), (1.25, False)])
 def test_goalie_catch_within_reach(dist, caught):
     m, _ = _match({1: (CATCH, 0.0, 0.0)})
     m.referee.play_mode, m.referee.restart_side = "play_on", None
-    m.field.place(0, -45.0 + dist, 0.0)  # goalie left_1 at (-45, 0); catch reach hypot(1.2, 0.5) = 1.3
+    m.field.place(0, -45.0 + dist, 0.0)  # goalie left_1 at (-45, 0) facing +x: the area is 1.2 m ahead
     m.step(neck=_no_neck())
     if caught:
         assert m.referee.play_mode == "free_kick_l" and m.referee.restart_side == 0
-        np.testing.assert_allclose(m.field.pos[0], (-44.3, 0.0))
+        # the goalie stepped to 0.385 m behind the ball and holds it there: the ball where it was
+        np.testing.assert_allclose(m.field.pos[0], (-45.0 + dist, 0.0), atol=1e-9)
     else:
         assert m.referee.play_mode == "play_on"
         np.testing.assert_allclose(m.field.pos[0], (-45.0 + dist, 0.0))

@@ -16,7 +16,7 @@ from .params import ServerParams
 
 __all__ = ["turn_neck_to", "Commands", "NONE", "DASH", "TURN", "KICK", "CATCH", "TACKLE", "dash_accel",
            "dash_cost", "dash_direction", "dash_effect", "kick_accel", "turn_amount", "kickable", "catch_reach",
-           "tackle_fail_probability", "tackle_accel"]
+           "tackle_fail_probability", "tackle_accel", "catch_probability"]
 
 NONE, DASH, TURN, KICK, CATCH, TACKLE = 0, 1, 2, 3, 4, 5
 N_PLAYERS = 22
@@ -132,6 +132,30 @@ def kickable(p: ServerParams, dist: np.ndarray, *, kickable_margin=None, player_
     margin = p.kickable_margin if kickable_margin is None else kickable_margin
     size = p.player_size if player_size is None else player_size
     return dist <= size + p.ball_size + margin
+
+
+def catch_probability(p: ServerParams, goalie_pos, body: float, dir_deg: float, ball_pos,
+                      stretch: float = 1.0) -> float:
+    """The chance that a goalie's catch toward ``dir_deg`` [deg, relative to the body] holds (``goalieCatch``).
+
+    The direction is clipped to [min_catch_angle, max_catch_angle]; the ball, in the frame of the
+    catch direction, must lie in the rectangle ``0 <= x <= l_max``, ``|y| <= catchable_area_w / 2``
+    with ``l_max = l + delta``, ``delta = catchable_area_l * (stretch - 1)`` (the goalie type's
+    ``catchable_area_l_stretch``): inside ``x <= l - delta`` the chance is ``catch_probability``,
+    beyond it falls linearly to 0 at ``l_max``; outside the rectangle it is 0.
+    """
+    ang = body + np.deg2rad(float(clip(dir_deg, p.min_catch_angle, p.max_catch_angle)))
+    rel = np.asarray(ball_pos, dtype=np.float64) - np.asarray(goalie_pos, dtype=np.float64)
+    c, s = np.cos(-ang), np.sin(-ang)
+    x, y = rel[0] * c - rel[1] * s, rel[0] * s + rel[1] * c
+    delta = p.catchable_area_l * (stretch - 1.0)
+    l_max, l_min = p.catchable_area_l + delta, p.catchable_area_l - delta
+    half_w = p.catchable_area_w / 2.0
+    if not (0.0 <= x <= l_max and abs(y) <= half_w):
+        return 0.0
+    if x <= l_min:
+        return float(p.catch_probability)
+    return float(min(max(p.catch_probability - p.catch_probability * (x - l_min) / (l_max - l_min), 0.0), 1.0))
 
 
 def catch_reach(p: ServerParams) -> float:

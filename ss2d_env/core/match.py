@@ -18,7 +18,7 @@ from .commands import (
     NONE,
     TACKLE,
     TURN,
-    catch_reach,
+    catch_probability,
     dash_effect,
     kick_accel,
     kickable,
@@ -149,6 +149,7 @@ class Match:
         self.energy = recover_all(p, self.types.effort_max)
         self.field.stamina = self.energy.stamina
         self.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles of tackle lockout left
+        self.catch_ban = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles before a goalie may try to catch again
         self._foul = None  # (side, tackler position) of a foul called this cycle
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
@@ -330,9 +331,7 @@ class Match:
             if charged[i]:
                 continue  # charged by a foul tackle earlier this cycle: its command is refused
             if kind[i] == CATCH:
-                if dball[i - 1] <= catch_reach(p):
-                    self.referee.goalie_catch(side, f.pos, f.vel, i)
-                    self.caught = True
+                self._catch(i, side, float(direction[i]), accel)
                 continue
             if not kickable(p, dball[i - 1], kickable_margin=t.kickable_margin[i], player_size=t.player_size[i]):
                 continue
@@ -343,12 +342,47 @@ class Match:
                                       clip_accel=False)
             self.referee.kicked(side)
         self.tackle_left = np.maximum(self.tackle_left - 1, 0)
+        self.catch_ban = np.maximum(self.catch_ban - 1, 0)  # Player::updateCapacity
         f.step(accel, rng, play_on=self.referee.play_mode == "play_on")
         if self._foul is not None:  # called after the move (the server calls it at once: same cycle)
             self.referee.foul_charge(self._foul[0], f.pos, f.vel, self._foul[1])
             self._foul = None
         update_stamina(p, en, t.stamina_inc_max, t.effort_min, t.effort_max)
         f.stamina = en.stamina
+
+    def _catch(self, i: int, side: int, dir_deg: float, accel: np.ndarray) -> None:
+        """Goalie ``i``'s catch toward ``dir_deg`` (rcssserver 19 ``Player::goalieCatch``).
+
+        Only a goalie (unum 1), in play_on, not within ``catch_ban_cycle`` cycles of its last catch
+        (the ban starts with every try); the chance is :func:`~.commands.catch_probability` (the
+        type's stretched area). Caught: the goalie steps to the ball (to ``ball_size +
+        player_size`` from it), faces it, stops, and the referee gives its side the free kick with
+        the ball in front of it. Missed inside the area: the ball is punched (its velocity mirrored
+        along the catch direction).
+        """
+        p, f = self.params, self.field
+        if i not in (1, 12) or self.catch_ban[i] > 0 or self.referee.play_mode != "play_on":
+            return
+        self.catch_ban[i] = p.catch_ban_cycle
+        prob = catch_probability(p, f.pos[i], f.body[i], dir_deg, f.pos[BALL],
+                                 self.types.catchable_area_l_stretch[i])
+        if prob <= 0.0:
+            return  # outside the catchable area: a catch fault, nothing happens
+        if self.rng.random() < prob:
+            rel = f.pos[BALL] - f.pos[i]
+            d = float(np.hypot(*rel))
+            if d > 0.0:
+                f.pos[i] = f.pos[i] + rel * (d - p.ball_size - self.types.player_size[i]) / d
+                f.body[i] = float(np.arctan2(rel[1], rel[0]))
+            f.vel[i] = 0.0
+            self.referee.goalie_catch(side, f.pos, f.vel, i, body=float(f.body[i]),
+                                      reach=float(p.ball_size + self.types.player_size[i]))
+            self.caught = True
+            return
+        ang = f.body[i] + np.deg2rad(float(np.clip(dir_deg, p.min_catch_angle, p.max_catch_angle)))
+        u = np.array([np.cos(ang), np.sin(ang)])
+        v = f.vel[BALL]
+        accel[BALL] += -2.0 * float(v @ u) * u  # the velocity's component along the catch direction reversed
 
     def _tackle(self, i: int, side: int, angle_deg: float, accel: np.ndarray, kind: np.ndarray, *,
                 foul: bool = False) -> None:

@@ -112,6 +112,8 @@ class ServerParams:
     catchable_area_w: float = 1.0  # [m]
     catch_probability: float = 1.0
     catch_ban_cycle: int = 5  # [cycles]
+    min_catch_angle: float = -90.0  # [deg] the catch direction relative to the body
+    max_catch_angle: float = 90.0
     # --- visual sensor ---
     visible_angle: float = 90.0  # [deg] base angle; narrow x2/3, normal x4/3, wide x2
     visible_distance: float = 3.0  # [m] anonymous sighting radius outside the cone

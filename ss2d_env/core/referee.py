@@ -113,12 +113,21 @@ class Referee:
         pos[0] = (float(np.clip(where[0], -hx, hx)), float(np.clip(where[1], -hy, hy)))
         vel[0] = 0.0
 
-    def goalie_catch(self, side: int, pos: np.ndarray, vel: np.ndarray, goalie: int) -> None:
-        """A caught ball becomes a free kick of the goalie's side, ball at the goalie's feet."""
+    def goalie_catch(self, side: int, pos: np.ndarray, vel: np.ndarray, goalie: int, body: float | None = None,
+                     reach: float | None = None) -> None:
+        """A caught ball becomes a free kick of the goalie's side, the ball held in front of the goalie.
+
+        With the goalie's ``body`` [rad] and ``reach`` [m] (its size + the ball's) the ball is put
+        where rcssserver keeps a caught ball (``pos + polar(reach, body)``); without them 0.7 m
+        ahead towards the opponent goal.
+        """
         self.restart("free_kick_" + "lr"[side], side)
         self.goalie_free_kick = True
-        ahead = 1.0 if side == 0 else -1.0
-        pos[0] = pos[goalie] + (ahead * 0.7, 0.0)
+        if body is not None and reach is not None:
+            pos[0] = pos[goalie] + (reach * np.cos(body), reach * np.sin(body))
+        else:
+            ahead = 1.0 if side == 0 else -1.0
+            pos[0] = pos[goalie] + (ahead * 0.7, 0.0)
         vel[0] = 0.0
 
     def clear_opponents(self, pos: np.ndarray) -> None:
