@@ -271,6 +271,11 @@ def _rcg_says(args) -> int:
     return 0
 
 
+def _add_no_communication(p) -> None:
+    p.add_argument("--no-communication", action="store_true",
+                   help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
+
+
 def _rcg_stats(args) -> int:
     from pathlib import Path
 
@@ -444,8 +449,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="where games run: a local process pool, or Ray (needs the ray extra)")
     p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
-    p.add_argument("--no-communication", action="store_true",
-                   help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
+    _add_no_communication(p)
 
     from estimators.base import learned_estimators
 
@@ -484,8 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=positive_int, default=6, help="most training epochs per model")
     p.add_argument("--seed", type=int, default=0, help="seed of the games, splits and weights")
     p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
-    p.add_argument("--no-communication", action="store_true",
-                   help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
+    _add_no_communication(p)
 
     rcg = _command(sub, "rcg", "rcssserver game logs: sensor replay, beliefs, study replay, export")
     rsub = rcg.add_subparsers(dest="action", required=True, metavar="ACTION")
