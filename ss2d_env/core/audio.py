@@ -29,7 +29,7 @@ from . import say_messages as sm
 from .constants import COUNT_MAX
 from .hear import HearRules
 from .heard_items import heard_objects
-from .teams.talk import Talk
+from .teams.talk import Talk, velocity_changed
 
 __all__ = ["AudioChannel", "ball_velocity_changed", "NO_SPEAKER"]
 
@@ -40,19 +40,12 @@ _TEAM = np.r_[-1, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]
 
 
 def ball_velocity_changed(prev_vel, vel, ball_decay: float) -> bool:
-    """The helios-base "ball velocity changed" test [m/cycle].
+    """The helios-base "ball velocity changed" test [m/cycle] (one velocity; ``teams.talk.velocity_changed`` per row).
 
     Faster by 0.1, slower than half the decayed speed, or turned by more than 20 deg.
     """
-    ps, cs = float(np.hypot(*prev_vel)), float(np.hypot(*vel))
-    if cs > ps + 0.1:
-        return True
-    if ps > 0.5 and cs < ps * ball_decay * 0.5:
-        return True
-    if ps > 0.5 and cs > 0.0:
-        a = np.degrees(np.arctan2(vel[1], vel[0]) - np.arctan2(prev_vel[1], prev_vel[0]))
-        return abs((a + 180.0) % 360.0 - 180.0) > 20.0
-    return False
+    rows = np.asarray([prev_vel, vel], dtype=np.float64)
+    return bool(velocity_changed(rows[:1], rows[1:], ball_decay)[0])
 
 
 class AudioChannel:

@@ -37,7 +37,7 @@ import numpy as np
 from .. import say_messages as sm
 from ..constants import COUNT_MAX
 
-__all__ = ["Talk", "talk_priorities"]
+__all__ = ["Talk", "talk_priorities", "velocity_changed"]
 
 _VARIANCE = 30.0  # [m] helios-base's distance_rate variance
 _Y_RATE = 0.5
@@ -126,7 +126,7 @@ class Talk:
         # helios-base's "ball velocity changed" on each player's own belief (wm.ball() vs wm.prevBall()),
         # or the true kick the caller saw
         fresh = tracker.counts[2, :, 0] <= 1
-        changed = ball_changed | (fresh & self._prev_vel_valid & _vel_changed(self._prev_ball_vel, bvel,
+        changed = ball_changed | (fresh & self._prev_vel_valid & velocity_changed(self._prev_ball_vel, bvel,
                                                                               self.params.ball_decay))
         self._prev_ball_vel = np.where(fresh[:, None], bvel, self._prev_ball_vel)
         self._prev_vel_valid = fresh
@@ -222,10 +222,10 @@ class Talk:
         return text
 
 
-def _vel_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndarray:
-    """Per row, ``core.audio.ball_velocity_changed``.
+def velocity_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndarray:
+    """Per row of (N, 2) velocities [m/cycle]: helios-base's "ball velocity changed" test.
 
-    Faster by 0.1, below half the decayed speed, or turned by more than 20 deg [m/cycle, deg].
+    Faster by 0.1, below half the decayed speed, or (from above 0.5 m/cycle) turned by more than 20 deg.
     """
     ps, cs = np.hypot(prev[:, 0], prev[:, 1]), np.hypot(cur[:, 0], cur[:, 1])
     turn = np.degrees(np.arctan2(cur[:, 1], cur[:, 0]) - np.arctan2(prev[:, 1], prev[:, 0]))
