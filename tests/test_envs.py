@@ -172,11 +172,12 @@ def test_focus_actions_change_the_sensor():
 
 
 def test_reward_follows_the_chosen_estimator():
-    rewards = {}
-    for name in ("last_seen", "helios"):
-        env = gym.make("SS2DVision-v0", config=SMALL, estimator=name, disable_env_checker=True)
-        env.reset(seed=1)
-        rewards[name] = [env.step(1)[1] for _ in range(120)]
+    rewards = {"last_seen": [], "helios": []}
+    for seed in (1, 2, 3):  # pooled: one short game's first cycles can go either way
+        for name in rewards:
+            env = gym.make("SS2DVision-v0", config=SMALL, estimator=name, disable_env_checker=True)
+            env.reset(seed=seed)
+            rewards[name] += [env.step(1)[1] for _ in range(120)]
     assert rewards["last_seen"] != rewards["helios"]
     assert np.mean(rewards["helios"]) > np.mean(rewards["last_seen"])  # dead reckoning helps
     with pytest.raises(ValueError, match="estimator"):

@@ -125,3 +125,22 @@ def test_far_target_off_the_body_turns_first():
     err = np.degrees(np.arctan2(-mates[0, i, 1], 30.0 - mates[0, i, 0])) - 180.0
     err = (err + 180.0) % 360.0 - 180.0
     assert power[0, i] == pytest.approx(err)
+
+
+def test_idle_player_at_its_spot_turns_to_the_ball():
+    """helios-base's Body_TurnToBall: at its spot (<= 0.8 m) a non-chaser turns to face the ball if > 30 deg off."""
+    pair = _pair()
+    ball = np.array([[10.0, 0.0], [10.0, 0.0]])
+    opp = np.full((2, 11, 2), 40.0)
+    mates = pair.targets(ball, opp, np.zeros((2, 2)))  # everybody exactly at its spot
+    rel = ball[:, None, :] - mates
+    to_ball = np.arctan2(rel[..., 1], rel[..., 0])
+    body = to_ball + np.deg2rad(40.0)  # 40 deg off the ball: turn by -40 (standing: speed 0)
+    body[:, 5] = to_ball[:, 5] + np.deg2rad(20.0)  # 20 deg off: within the 30 deg tolerance, no turn
+    kind, power, _ = pair.decide(ball, np.zeros((2, 2)), mates, np.zeros((2, 11, 2)), body, opp,
+                                 np.random.default_rng(0))
+    i = int(np.argsort(np.hypot(*(mates[0, 1:] - ball[0]).T))[0]) + 1  # the chaser runs instead
+    idle = [k for k in range(1, 11) if k not in (i, 5)]
+    assert (kind[0, idle] == TURN).all()
+    np.testing.assert_allclose(power[0, idle], -40.0, atol=1e-9)
+    assert kind[0, 5] != TURN and power[0, 5] == 0.0

@@ -38,6 +38,7 @@ from .see_message import SeeBatch, see_full
 from .sense_body import COMMAND_COUNTERS, sense_body
 from .sensor import advance_see_counter, deg2rad, half_cone_rad
 from .stamina import recover_all, update_stamina
+from .teams.looking import DirCounts
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
 
@@ -162,6 +163,7 @@ class Match:
         self.focus_dir = np.zeros(N_OBJECTS)
         self.observers = np.arange(1, N_OBJECTS)
         self.tracker = Tracker(p, self.observers)
+        self.dir_counts = DirCounts(22)  # each player's direction sectors (where it looked, librcsc dirCount)
         # hearing: its own random stream (the server's pick among several speakers), drawn whether or not
         # communication is on, so that the game itself does not depend on the switch
         self.audio = AudioChannel(p, np.random.default_rng(int(self.rng.integers(2**63))))
@@ -255,7 +257,8 @@ class Match:
         kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
         if ball_dist is None:
             ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
-        rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:])
+        rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:],
+                                         look=self._look_inputs(kind, power))
         req_view[1:], neck_moment[1:] = rv, nm
         if view is not None:
             view = np.asarray(view)
@@ -298,6 +301,35 @@ class Match:
         if self.done:
             ref.play_mode = "time_over"
         self._sense()
+
+    def _look_inputs(self, kind: np.ndarray, power: np.ndarray) -> dict:
+        """What each player's neck choice needs (``teams.looking.best_neck``), from its own world model.
+
+        Noise-free predictions, as a player makes them: itself and the ball at ``pos + vel`` next
+        cycle (the ball from its world model where it knows it), its body turned by
+        ``moment / (1 + inertia_moment * speed)`` where its command is a turn; the other players
+        at their believed ``pos + vel``, counted while known for fewer than 30 cycles (librcsc
+        forgets them then); the direction sectors of :attr:`dir_counts`.
+        """
+        f, p, tr = self.field, self.params, self.tracker
+        me = f.pos[1:] + f.vel[1:]
+        turn = np.where(kind[1:] == TURN, clip(power[1:], p.minmoment, p.maxmoment), 0.0)
+        speed = np.hypot(f.vel[1:, 0], f.vel[1:, 1])
+        body = np.rad2deg(f.body[1:]) + turn / (1.0 + self.types.inertia_moment[1:] * speed)
+        believed = tr.pos + tr.vel  # (22, 23, 2)
+        ball_known = tr.pos_count[:, BALL] < COUNT_MAX
+        ball = np.where(ball_known[:, None], believed[:, BALL], f.pos[BALL] + f.vel[BALL])
+        rel = ball - me
+        ball_rel = np.rad2deg(_wrap(np.deg2rad(np.rad2deg(np.arctan2(rel[:, 1], rel[:, 0])) - body)))
+        known = tr.pos_count < 30
+        known[:, BALL] = False
+        known[np.arange(22), np.arange(1, 23)] = False  # self
+        n_opp = np.where(np.arange(22)[:, None] < 11, known[:, 12:], known[:, 1:12]).sum(axis=1)
+        return {"players_next": me, "self_pos": f.pos[1:], "body_next_deg": body, "known_next": believed,
+                "known_pos": tr.pos, "seen_count": tr.seen_pos_count, "known": known,
+                "all_known": known.sum(axis=1) >= 21, "opp_known": n_opp >= 11,
+                "dir_count": self.dir_counts.count, "ball_rel_deg": ball_rel,
+                "ball_seen": tr.pos_count[:, BALL] == 0}
 
     def _execute(self, kind, power, direction, neck_moment) -> None:
         """Execute one cycle's commands as rcssserver 19 does, then move the field and update stamina."""
@@ -470,6 +502,8 @@ class Match:
             landmarks=self.config.landmarks, self_localization=self.config.self_localization)
         if ok is not None:
             self.self_estimate[ok] = est[ok]
+        self.dir_counts.update(np.rad2deg(f.body[1:] + f.neck[1:]), np.rad2deg(half_cone_rad(self.view_width[1:],
+                               self.params)), due[1:])
         changed = ball_velocity_changed(self._prev_ball_vel, f.vel[BALL], self.params.ball_decay)
         self._prev_ball_vel = f.vel[BALL].copy()
         if self.config.communication:

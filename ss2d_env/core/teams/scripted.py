@@ -19,6 +19,7 @@ from ..fastmath import clip
 from ..fastmath import wrap_angle as _wrap
 from ..params import ServerParams
 from ..sensor import half_cone_rad
+from .looking import best_neck
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 
@@ -181,6 +182,7 @@ class TeamPair:
         self.view_far = np.repeat([x.view_wide_beyond for x in st], 11)
         self._scan_sign = np.ones(22)
         self._not_goalie = np.arange(11)[None, :] != 0
+        self.idle_turn_tol = 30.0  # [deg] an idle player turns to the ball when it is further off its body
         p = self.params
         self.kickable_area = np.full((2, 11), p.player_size + p.ball_size + p.kickable_margin)  # [m]
         self.inertia_moment = np.full((2, 11), p.inertia_moment)
@@ -256,6 +258,11 @@ class TeamPair:
         kind[turn] = TURN
         power = np.where(turn, clip(err * (1.0 + self.inertia_moment * speed), -180.0, 180.0), power)
         power[(dist_t <= 0.8) & ~turn] = 0.0
+        # at its spot a player turns to face the ball (helios-base Body_TurnToBall)
+        ball_err = np.rad2deg(_wrap(np.arctan2(rel_ball[..., 1], rel_ball[..., 0]) - mates_body))
+        idle = (dist_t <= 0.8) & ~turn & ~chase & (np.abs(ball_err) > self.idle_turn_tol)
+        kind[idle] = TURN
+        power = np.where(idle, clip(ball_err * (1.0 + self.inertia_moment * speed), -180.0, 180.0), power)
         direction = np.zeros((2, 11))
         can = dball <= self.kickable_area
         if restart_side is None:
@@ -310,15 +317,20 @@ class TeamPair:
         direction[go] = 1.0  # the foul flag
 
     def view_and_neck(self, ball_dist: np.ndarray, neck_deg: np.ndarray, width: np.ndarray,
-                      see_now: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                      see_now: np.ndarray, look: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
         """HELIOS-like looking for the 22 players: (view width request, turn_neck moment [deg]).
 
         Width (``View_Tactical``-like): wide beyond ``view_wide_beyond`` from the ball, normal
         beyond ``view_narrow_within``, else narrow. HELIOS's own thresholds are 40/20 m, but with
         its other behaviours it ends at 29/43/28 % narrow/normal/wide (STATS.md); the style
-        defaults 15/30 m are calibrated to reproduce those shares on our games. Neck: after each
-        see, swing to the other side of the body so that successive cones tile the body's
-        +-90 deg range (HELIOS scans with a median 58 deg neck move).
+        defaults 15/30 m are calibrated to reproduce those shares on our games.
+
+        Neck: with ``look`` (the keyword arguments of :func:`.looking.best_neck` but the half
+        widths, from each player's world model) helios-base's ``Neck_TurnToBallOrScan(0)``: scan
+        for the most valuable players after a see that showed the ball, else keep the ball in
+        the next cone while scanning with the rest of it (``teams.looking``). Without ``look`` the
+        neck swings to the other side of the body after each see so that successive cones tile
+        the body's +-90 deg range.
         """
         req = np.where(ball_dist > self.view_far, 2, np.where(ball_dist > self.view_near, 1, 0)).astype(np.int8)
         half = np.rad2deg(half_cone_rad(width, self.params))  # [deg]
@@ -326,4 +338,8 @@ class TeamPair:
         self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
         target = self._scan_sign * amp
         target = np.where(ball_dist < 10.0, target * 0.5, target)  # keep the ball near when close
+        if look is not None:
+            p = self.params
+            next_half = np.rad2deg(half_cone_rad(req, p))  # the width requested now is the next see's
+            target = best_neck(half_width_deg=next_half, neck_min=p.minneckang, neck_max=p.maxneckang, **look)
         return req, clip(target - neck_deg, -180.0, 180.0)

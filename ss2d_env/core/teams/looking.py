@@ -1,0 +1,232 @@
+"""Where the scripted players turn their necks: helios-base's ``Neck_TurnToBallOrScan(0)``, vectorised.
+
+Read in librcsc's public source (``neck_turn_to_ball_or_scan``, ``basic_actions`` Neck_TurnToBall,
+``neck_scan_field``, ``neck_scan_players``), reimplemented. Each cycle, for each player, from its
+own world model (``core.tracker``):
+
+- the ball was seen in this cycle's see (its ``pos_count`` is 0) -> **scan** (``Neck_ScanField``):
+  if the world model knows all 21 other players, the neck angle in the whole neck range whose
+  cone holds the most valuable players (``Neck_ScanPlayers``), else the angle whose cone holds
+  the directions not looked at for longest (``calcAngleDefault`` on the 72 direction sectors);
+- else -> **turn to the ball** (``Neck_TurnToBall``): the same player choice restricted to the
+  neck angles that keep the ball expected next cycle ``view_half = width / 2 - 10`` deg inside
+  the next cone (when the 11 opponents are known), else whichever end of that window sees the
+  older directions.
+
+The value of a cone (``Neck_ScanPlayers::calculate_score``): over the other players the world
+model knows, expected next cycle at ``pos + vel``, those inside the cone narrowed by 5 deg on each
+side count ``(seen_pos_count + 1)^2 * exp(-d^2 / (2 * 20^2))`` (``d`` [m] their believed distance
+now); the sum is multiplied by ``1 + buffer / 90``, ``buffer`` the smallest angle [deg] between a
+counted player and the cone's edges (at most 90). Candidate neck angles step through the window
+as librcsc's ``get_best_angle`` (37 of them, the first best kept). Left out: the doubled value of
+teammates ahead of the ball when our team holds it (it needs librcsc's intercept table) and the
+ghost counts.
+
+Direction sectors (:class:`DirCounts`, librcsc's ``dirCount``): 72 sectors of 5 deg around each
+player, each counting the cycles since it was inside a see's cone (capped at 10).
+
+Angles are degrees; neck angles are relative to the body expected next cycle; positions are
+metres in one frame (any, the same for all inputs).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..kernels import AVAILABLE, njit
+
+__all__ = ["SCAN_SIGMA", "N_CANDIDATES", "N_SECTORS", "DirCounts", "best_neck", "best_neck_numpy"]
+
+SCAN_SIGMA = 20.0  # [m] distance scale of a player's value (exp(-d^2 / (2 * 20^2)))
+N_CANDIDATES = 37  # neck angles tried between the window's ends (librcsc: range / 36 steps)
+EDGE = 5.0  # [deg] the cone is narrowed by this on each side when counting players
+BALL_MARGIN = 10.0  # [deg] the ball is kept this far inside the cone's edge when turning to it
+N_SECTORS = 72  # direction sectors of 5 deg
+SECTOR_CAP = 10  # cycles: a sector's count stops there
+_STEPS = np.linspace(0.0, 1.0, N_CANDIDATES)
+_SECTOR_DEG = 360.0 / N_SECTORS
+_SECTOR_CENTRES = -180.0 + _SECTOR_DEG * (np.arange(N_SECTORS) + 0.5)  # [deg, global]
+
+
+def _wrap_deg(a: np.ndarray) -> np.ndarray:
+    """Angles [deg] within (-540, 540) to [-180, 180] with one correction each way."""
+    a = np.where(a > 180.0, a - 360.0, a)
+    return np.where(a < -180.0, a + 360.0, a)
+
+
+class DirCounts:
+    """Each player's 72 direction sectors: cycles since each was inside one of its see cones (capped at 10)."""
+
+    def __init__(self, n_players: int = 22) -> None:
+        self.count = np.full((n_players, N_SECTORS), float(SECTOR_CAP))
+
+    def update(self, face_deg: np.ndarray, half_width_deg: np.ndarray, saw: np.ndarray) -> None:
+        """One cycle: every count + 1 (capped), then the sectors whose centre lies in a see's cone set to 0.
+
+        ``face_deg`` (P,) the face direction of the see [deg, global]; ``half_width_deg`` (P,) half its cone;
+        ``saw`` (P,) whether the player saw this cycle.
+        """
+        np.minimum(self.count + 1.0, SECTOR_CAP, out=self.count)
+        off = np.abs(_wrap_deg(_SECTOR_CENTRES[None, :] - _wrap_deg(np.asarray(face_deg))[:, None]))
+        self.count[(off < np.asarray(half_width_deg)[:, None]) & np.asarray(saw, dtype=bool)[:, None]] = 0.0
+
+
+def _window(ball_rel_deg, half_width_deg, ball_seen, neck_min, neck_max):
+    """(lo, hi) of the candidate neck angles: the whole range when scanning, the ball window otherwise."""
+    view_half = np.maximum(0.0, half_width_deg - BALL_MARGIN)
+    lo = np.where(ball_seen, neck_min, np.clip(ball_rel_deg - view_half, neck_min, neck_max))
+    hi = np.where(ball_seen, neck_max, np.clip(ball_rel_deg + view_half, neck_min, neck_max))
+    return lo, hi
+
+
+def best_neck_numpy(players_next: np.ndarray, self_pos: np.ndarray, body_next_deg: np.ndarray,
+                    half_width_deg: np.ndarray, known_next: np.ndarray, known_pos: np.ndarray,
+                    seen_count: np.ndarray, known: np.ndarray, all_known: np.ndarray, opp_known: np.ndarray,
+                    dir_count: np.ndarray, ball_rel_deg: np.ndarray, ball_seen: np.ndarray, *,
+                    neck_min: float = -90.0, neck_max: float = 90.0) -> np.ndarray:
+    """The neck angle [deg, relative to the next body] each player wants at its next see (numpy reference).
+
+    Args:
+        players_next: (P, 2) each looking player's own position expected next cycle [m].
+        self_pos: (P, 2) its position now [m].
+        body_next_deg: (P,) its body direction expected next cycle [deg, global].
+        half_width_deg: (P,) half of its next view cone [deg].
+        known_next: (P, M, 2) the positions its world model expects next cycle for M objects [m].
+        known_pos: (P, M, 2) their believed positions now [m].
+        seen_count: (P, M) their ``seen_pos_count`` [cycles].
+        known: (P, M) True where the object counts (a known other player; False for self, ball).
+        all_known: (P,) the world model knows all 21 other players (players may be scored).
+        opp_known: (P,) it knows the 11 opponents (the ball window may be scored by players).
+        dir_count: (P, 72) its direction sectors (:class:`DirCounts`), sector k centred at
+            ``-180 + 5 * (k + 0.5)`` deg.
+        ball_rel_deg: (P,) the ball expected next cycle, relative to the next body [deg].
+        ball_seen: (P,) True where this cycle's see showed the ball (scan), else turn to it.
+
+    Returns:
+        (P,) neck angles within ``[neck_min, neck_max]``.
+    """
+    body = _wrap_deg(body_next_deg)
+    rel = known_next - players_next[:, None, :]
+    now = known_pos - self_pos[:, None, :]
+    dist2 = np.einsum("pmk,pmk->pm", now, now)
+    weight = np.where(known, (seen_count + 1.0) ** 2 * np.exp(-dist2 / (2.0 * SCAN_SIGMA ** 2)), 0.0)
+    rel_dir = _wrap_deg(np.rad2deg(np.arctan2(rel[..., 1], rel[..., 0])) - body[:, None])
+    lo, hi = _window(ball_rel_deg, half_width_deg, ball_seen, neck_min, neck_max)
+    cand = lo[:, None] + (hi - lo)[:, None] * _STEPS[None, :]  # (P, C)
+    off = _wrap_deg(rel_dir[:, None, :] - cand[:, :, None])  # (P, C, M)
+    half = half_width_deg[:, None, None]
+    inside = (np.abs(off) < half - EDGE) & (weight[:, None, :] != 0.0)
+    buf = np.minimum(np.abs(off + half), np.abs(off - half))  # to the cone's edges
+    buffer = np.minimum(90.0, np.where(inside, buf, np.inf).min(axis=2))
+    scores = np.einsum("pcm,pm->pc", inside, weight) * (1.0 + buffer / 90.0)
+    rows = np.arange(len(cand))
+    pick = np.argmax(scores, axis=1)
+    by_players = cand[rows, pick]
+    # the direction sectors: the cone centred on each candidate (scan) or on the window's ends (ball)
+    sec = _wrap_deg(_SECTOR_CENTRES[None, None, :] - (body[:, None] + cand)[:, :, None])  # (P, C, 72)
+    sector_sum = np.einsum("pcs,ps->pc", np.abs(_wrap_deg(sec)) < half, dir_count)
+    by_sectors = cand[rows, np.argmax(sector_sum, axis=1)]
+    ends = np.where(sector_sum[:, 0] > sector_sum[:, -1], lo, hi)
+    scored = np.where(ball_seen, all_known, opp_known) & (scores[rows, pick] > 1e-5)
+    return np.where(scored, by_players, np.where(ball_seen, by_sectors, ends))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _wrap1(a):  # pragma: no cover - compiled
+    if a > 180.0:
+        a -= 360.0
+    if a < -180.0:
+        a += 360.0
+    return a
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, known_next, known_pos, seen_count,
+                        known, all_known, opp_known, dir_count, ball_rel_deg, ball_seen, neck_min, neck_max,
+                        steps, sector_centres):  # pragma: no cover - compiled
+    n_p, n_m = known.shape
+    n_c = steps.shape[0]
+    n_s = sector_centres.shape[0]
+    neck = np.empty(n_p)
+    weight = np.zeros(n_m)
+    rel_dir = np.zeros(n_m)
+    two_sigma2 = 2.0 * SCAN_SIGMA * SCAN_SIGMA
+    for i in range(n_p):
+        body = _wrap1(body_next_deg[i])
+        half = half_width_deg[i]
+        view_half = max(0.0, half - BALL_MARGIN)
+        if ball_seen[i]:
+            lo, hi = neck_min, neck_max
+        else:
+            lo = min(max(ball_rel_deg[i] - view_half, neck_min), neck_max)
+            hi = min(max(ball_rel_deg[i] + view_half, neck_min), neck_max)
+        players = all_known[i] if ball_seen[i] else opp_known[i]
+        best, best_c = -1.0, lo
+        if players:
+            for m in range(n_m):
+                weight[m] = 0.0
+                if known[i, m]:
+                    nx = known_pos[i, m, 0] - self_pos[i, 0]
+                    ny = known_pos[i, m, 1] - self_pos[i, 1]
+                    weight[m] = (seen_count[i, m] + 1.0) ** 2 * np.exp(-(nx * nx + ny * ny) / two_sigma2)
+                    dx = known_next[i, m, 0] - players_next[i, 0]
+                    dy = known_next[i, m, 1] - players_next[i, 1]
+                    rel_dir[m] = _wrap1(np.rad2deg(np.arctan2(dy, dx)) - body)
+            for c in range(n_c):
+                cand = lo + (hi - lo) * steps[c]
+                acc = 0.0
+                buffer = 90.0
+                for m in range(n_m):
+                    if weight[m] != 0.0:
+                        d = _wrap1(rel_dir[m] - cand)
+                        if abs(d) < half - EDGE:
+                            acc += weight[m]
+                            buffer = min(buffer, abs(d + half), abs(d - half))
+                acc *= 1.0 + buffer / 90.0
+                if acc > best:
+                    best, best_c = acc, cand
+        if players and best > 1e-5:
+            neck[i] = best_c
+            continue
+        best_s, best_sc = -1.0, lo
+        first_s, last_s = 0.0, 0.0
+        for c in range(n_c):
+            cand = lo + (hi - lo) * steps[c]
+            acc = 0.0
+            for k in range(n_s):
+                if abs(_wrap1(_wrap1(sector_centres[k] - (body + cand)))) < half:
+                    acc += dir_count[i, k]
+            if c == 0:
+                first_s = acc
+            last_s = acc
+            if acc > best_s:
+                best_s, best_sc = acc, cand
+        if ball_seen[i]:
+            neck[i] = best_sc
+        else:
+            neck[i] = lo if first_s > last_s else hi
+    return neck
+
+
+def best_neck(players_next: np.ndarray, self_pos: np.ndarray, body_next_deg: np.ndarray,
+              half_width_deg: np.ndarray, known_next: np.ndarray, known_pos: np.ndarray,
+              seen_count: np.ndarray, known: np.ndarray, all_known: np.ndarray, opp_known: np.ndarray,
+              dir_count: np.ndarray, ball_rel_deg: np.ndarray, ball_seen: np.ndarray, *,
+              neck_min: float = -90.0, neck_max: float = 90.0) -> np.ndarray:
+    """The neck angle [deg, relative to the next body] each player wants at its next see.
+
+    The arguments and result of :func:`best_neck_numpy`; numba-compiled (``SS2D_KERNELS=numpy``
+    runs the numpy reference: the same rule; exp/atan2 may differ in the last bit, so a tie
+    between two cones can rarely go the other way).
+    """
+    if not AVAILABLE:
+        return best_neck_numpy(players_next, self_pos, body_next_deg, half_width_deg, known_next, known_pos,
+                               seen_count, known, all_known, opp_known, dir_count, ball_rel_deg, ball_seen,
+                               neck_min=neck_min, neck_max=neck_max)
+    f64, b = np.float64, np.bool_
+    c = np.ascontiguousarray
+    return _best_neck_compiled(c(players_next, f64), c(self_pos, f64), c(body_next_deg, f64),
+                               c(half_width_deg, f64), c(known_next, f64), c(known_pos, f64), c(seen_count, f64),
+                               c(known, b), c(all_known, b), c(opp_known, b), c(dir_count, f64),
+                               c(ball_rel_deg, f64), c(ball_seen, b), float(neck_min), float(neck_max),
+                               _STEPS, _SECTOR_CENTRES)
