@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import audio_kernels as ak
 from . import say_messages as sm
 from .constants import COUNT_MAX
 from .hear import HearRules
@@ -37,6 +38,7 @@ NO_SPEAKER = -1
 _N = 23
 _LISTENERS = np.arange(1, _N)
 _TEAM = np.r_[-1, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]
+_NO_DRAWS = np.zeros(0)
 
 
 def ball_velocity_changed(prev_vel, vel, ball_decay: float) -> bool:
@@ -66,6 +68,8 @@ class AudioChannel:
         self.heard_speaker = np.full(_N, NO_SPEAKER, dtype=np.int64)  # whom each listener heard this cycle
         self.said = 0  # messages said so far
         self.delivered = 0  # teammate messages delivered so far
+        self._said = None  # (the pending says as the talk made them, their decoded tables)
+        self._all_heard = None  # the tracker whose 22 players' rows the compiled path checked
 
     def deliver(self, choices: np.ndarray | None = None) -> np.ndarray:
         """Which speaker each listener hears this cycle (23,), by the rules (or the recorded ``choices``).
@@ -107,7 +111,85 @@ class AudioChannel:
         ``tracker`` holds the 22 players' slots; ``pos``/``vel``/``body``/``stamina`` the true
         state (23, ...) now [m, m/cycle, rad]; ``ball_changed`` whether the ball's velocity just
         changed (``ball_velocity_changed``); ``choices`` (23,) recorded speakers to replay.
+        Compiled (``core.audio_kernels``) unless the kernels are off; the same results either way.
         """
+        if choices is not None:
+            choices = np.asarray(choices, dtype=np.int64)
+        if not ak.ENABLED or not self._compiled_step(tracker, choices):
+            self._hear_reference(tracker, choices)
+        if ak.ENABLED:
+            says, att, tables = self.talk.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed,
+                                                        stamina)
+            self._said = (list(says), tables)
+        else:
+            says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
+        self.pending = says
+        self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
+        self.attention = att
+        self.said += len(says)
+
+    def _compiled_step(self, tracker, choices) -> bool:
+        """The hearing part of :meth:`step` by ``audio_kernels.deliver_hear``; False: use the reference."""
+        if tracker is not self._all_heard:
+            lut = getattr(tracker, "_row_lut", None)
+            if lut is None or len(lut) != _N or (lut[1:] < 0).any():
+                return False
+            self._all_heard = tracker
+        if choices is not None and (choices.shape != (_N,) or choices.min() < NO_SPEAKER or choices.max() >= _N):
+            return False
+        tables = self._tables()
+        if tables is None:
+            return False
+        spk, oi, op, ov, count = tables
+        st = tracker.state
+        heard = np.empty(_N, dtype=np.int64)
+        use = choices is not None
+        args = [spk, self.pending_pos, self.attention, float(self.rules.audio_cut_dist) ** 2,
+                choices if use else heard, use, _NO_DRAWS, False, oi, op, ov, count, self.heard_speaker, heard,
+                self.heard_pos, self.heard_vel, self.heard_count, self.heard_from, COUNT_MAX,
+                tracker._row_lut, st.pos, st.vel, st.counts, st.dist_error]
+        got = ak.deliver_hear(*args)
+        if got < 0:  # the uniform picks: one rng.random(k) call, as the reference
+            args[6], args[7] = np.asarray(self.rng.random(-got), dtype=np.float64), True
+            got = ak.deliver_hear(*args)
+        self.heard_speaker = heard
+        self.delivered += got
+        return True
+
+    def _tables(self):
+        """The pending says decoded (``Talk.decide_tables``' layout), or None if one cannot be tabled."""
+        if self._said is not None and self._said[0] == self.pending:
+            return self._said[1]
+        m = len(self.pending)
+        spk = np.array([s for s, _ in self.pending], dtype=np.int64)
+        if m and (spk.min() < 1 or spk.max() >= _N):
+            return None
+        buf = np.zeros((m, sm.SAY_MSG_SIZE), dtype=np.uint8)
+        lengths = np.zeros(m, dtype=np.int64)
+        texts = [text for _, text in self.pending]
+        for k, text in enumerate(texts):
+            if text.isascii():
+                raw = text[:sm.SAY_MSG_SIZE].encode("ascii")
+                buf[k, :len(raw)] = np.frombuffer(raw, dtype=np.uint8)
+                lengths[k] = len(text)
+        oi = np.zeros((m, ak.MAX_OBJECTS), dtype=np.int64)
+        op = np.full((m, ak.MAX_OBJECTS, 2), np.nan)
+        ov = np.full((m, ak.MAX_OBJECTS, 2), np.nan)
+        count = np.zeros(m, dtype=np.int64)
+        ak.decode_objects(buf, lengths, spk > 11, ak.CHAR_LUT, ak.BALL_SPEED_MAX, oi, op, ov, count)
+        count[[not t.isascii() for t in texts]] = -1
+        for k in np.nonzero(count < 0)[0]:  # items the kernel does not read: librcsc's decoder in Python
+            objs = self._objects(int(spk[k]), texts[k])
+            if len(objs) > ak.MAX_OBJECTS:
+                return None
+            for o, ob in enumerate(objs):
+                oi[k, o] = ob.index
+                op[k, o] = ob.pos
+                ov[k, o] = ob.vel if ob.vel is not None else (np.nan, np.nan)
+            count[k] = len(objs)
+        return spk, oi, op, ov, count
+
+    def _hear_reference(self, tracker, choices) -> None:
         heard = self.deliver(choices)
         last = self.heard_speaker >= 0  # only last cycle's listeners have heard rows to clear
         if last.any():
@@ -137,11 +219,6 @@ class AudioChannel:
             self.delivered += int(got.sum())
             lis = np.nonzero(got)[0]
             tracker.hear_many(lis, self.heard_pos[lis], self.heard_vel[lis])
-        says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
-        self.pending = says
-        self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
-        self.attention = att
-        self.said += len(says)
 
     @staticmethod
     def _objects(speaker: int, text: str) -> list:

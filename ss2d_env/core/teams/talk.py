@@ -34,6 +34,7 @@ import math
 
 import numpy as np
 
+from .. import audio_kernels as ak
 from .. import say_messages as sm
 from ..constants import COUNT_MAX
 
@@ -104,7 +105,42 @@ class Talk:
         ``tracker`` holds the 22 players' slots (row = object index - 1); ``pos``/``vel``/``body``
         the true state (23, ...) for each speaker's own next position and body; ``ball_changed``
         whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina.
+        Compiled (``core.audio_kernels``) unless the kernels are off; the same says either way.
         """
+        if ak.ENABLED:
+            return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)[:2]
+        return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
+
+    def decide_tables(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
+                      ball_changed: bool, stamina: np.ndarray):
+        """:meth:`decide` by the compiled kernel, with the says decoded: ``(says, attention, tables)``.
+
+        ``tables`` = (speakers (M,), object indices (M, 10), global positions (M, 10, 2) [m],
+        velocities (M, 10, 2) [m/cycle] (NaN: none), object counts (M,)): what ``decode_say`` +
+        ``heard_objects`` of each said text give, for the next cycle's hearing.
+        """
+        st = tracker.state
+        spk = np.empty(22, dtype=np.int64)
+        buf = np.empty((22, sm.SAY_MSG_SIZE), dtype=np.uint8)
+        lengths = np.empty(22, dtype=np.int64)
+        attention = np.empty(23, dtype=np.int64)
+        oi = np.empty((22, ak.MAX_OBJECTS), dtype=np.int64)
+        op = np.empty((22, ak.MAX_OBJECTS, 2))
+        ov = np.empty((22, ak.MAX_OBJECTS, 2))
+        count = np.empty(22, dtype=np.int64)
+        f64 = np.float64
+        pos, vel, body, stamina = (np.ascontiguousarray(a, f64) for a in (pos, vel, body, stamina))
+        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, int(cycle),
+                           bool(play_on), bool(ball_changed), self._kick_area, self.params.ball_decay, self.last_said,
+                           self._prev_ball_vel, self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT,
+                           spk, buf, lengths, attention, oi, op, ov, count)
+        spk = spk[:n]
+        says = [(s, buf[k, :lengths[k]].tobytes().decode("ascii")) for k, s in enumerate(spk.tolist())]
+        return says, attention, (spk, oi[:n], op[:n], ov[:n], count[:n])
+
+    def _decide_reference(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray,
+                          body: np.ndarray, ball_changed: bool, stamina: np.ndarray
+                          ) -> tuple[list[tuple[int, str]], np.ndarray]:
         tpos = tracker.pos  # (22, 23, 2) believed
         tcnt = tracker.counts[1]  # seen_pos_count (22, 23)
         ball_b = tpos[:, 0]  # (22, 2)
