@@ -276,6 +276,52 @@ def _add_no_communication(p) -> None:
                    help="sensor-only games: the teams neither say nor hear (default: they do, as real games)")
 
 
+def _rcg_hearing(args) -> int:
+    from pathlib import Path
+
+    from .realgames.hearing_stats import format_hearing, mean_stats, real_hearing_stats
+
+    games = {Path(d).name: real_hearing_stats(d) for d in args.games}
+    if args.json:
+        print(json.dumps(games))
+        return 0
+    rows = {}
+    for name, g in games.items():
+        rows.update({f"{name} {o}": st for o, st in g["observers"].items()})
+        rows[f"{name} mean"] = g["mean"]
+    if len(games) > 1:
+        rows["all games"] = mean_stats([st for g in games.values() for st in g["observers"].values()])
+    print(format_hearing({k: _as_mean(v) for k, v in rows.items()}))
+    return 0
+
+
+def _as_mean(st: dict) -> dict:
+    """A per-observer hearing_stats result or a mean_stats result, as mean_stats' keys."""
+    return {"updates_per_frame": st["updates_per_frame"], "share": st["share"]}
+
+
+def _bench_hearing(args) -> int:
+    from pathlib import Path
+
+    from .realgames.hearing_stats import format_hearing, mean_stats, real_hearing_stats, simulated_hearing_stats
+
+    sim = simulated_hearing_stats(games=args.games, cycles=args.cycles, seed=args.seed,
+                                  progress=not args.json)
+    rows, ref = {}, None
+    if args.real:
+        real = [st for d in args.real for st in real_hearing_stats(d)["observers"].values()]
+        ref = "real (" + ", ".join(Path(d).name for d in args.real) + ")"
+        rows[ref] = mean_stats(real)
+    rows["simulated, shirts l5 l9 l10 r5 r9"] = sim["mean"]
+    rows["simulated, all 20 field players"] = sim["all_field"]
+    if args.json:
+        print(json.dumps({"simulated": sim, "real": rows.get(ref)}))
+        return 0
+    print(f"{args.games} simulated games x {args.cycles} cycles (seeds from {args.seed}), communication on")
+    print(format_hearing(rows, ref))
+    return 0
+
+
 def _rcg_stats(args) -> int:
     from pathlib import Path
 
@@ -430,6 +476,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="game seed")
     p.add_argument("--profile", action="store_true", help="first print where the time of one game goes (cProfile)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
+    p = _command(bsub, "hearing", "how much simulated world models live on hearing, beside real games",
+                 _bench_hearing, description="Heard updates per frame and the share of belief rows last updated by "
+                 "hearing per pos_count bucket (docs/hear.md), for the trackers of simulated games (the real "
+                 "observers' shirts, and all field players), beside real belief files with --real.")
+    p.add_argument("--games", type=positive_int, default=2, help="simulated games")
+    p.add_argument("--cycles", type=positive_int, default=3000, help="cycles per game")
+    p.add_argument("--seed", type=int, default=100, help="seed of the first game")
+    p.add_argument("--real", nargs="*", default=[], metavar="GAME_DIR",
+                   help="real game directories with belief_<side>_<unum>.csv.gz (../shared/data/helios_games/game0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
     from .core.teams.scripted import STYLES
 
@@ -539,6 +595,10 @@ def build_parser() -> argparse.ArgumentParser:
                  _rcg_stats)
     p.add_argument("games", nargs="+", help="GAME.rcg or .rcg.gz files (real or written by ss2d rcg write)")
     p.add_argument("--side", choices=("both", "l", "r"), default="both", help="both teams, or one")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p = _command(rsub, "hearing-stats", "how much a real world model lives on hearing: heard updates per frame "
+                 "and the share of rows last updated by hearing per pos_count bucket", _rcg_hearing)
+    p.add_argument("games", nargs="+", metavar="GAME_DIR", help="game directories with belief_<side>_<unum>.csv.gz")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "replay", "a game log's true states through the sensor, tracker and estimators",
                  _rcg_replay)
