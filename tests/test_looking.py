@@ -132,3 +132,34 @@ def test_players_watch_the_ball_in_a_game():
         ball += (saw & (m.tracker.pos_count[field - 1, 0] == 0)).sum()
     assert sees > 2000
     assert ball / sees > 0.6
+
+
+def test_neck_targets_kernel_equals_the_numpy_path():
+    """The match's entry point: look_inputs + best_neck_numpy against the one compiled kernel."""
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        pc = rng.integers(0, 40, (22, 23))
+        pc[rng.random((22, 23)) < 0.1] = 1000  # never seen (the tracker's COUNT_MAX)
+        pc[rng.random(22) < 0.5, 0] = 0  # some saw the ball now
+        arrays = dict(pos=rng.uniform(-50, 50, (23, 2)), vel=rng.uniform(-1, 1, (23, 2)),
+                      body_rad=rng.uniform(-np.pi, np.pi, 23),
+                      turn_moment=rng.uniform(-180, 180, 22) * (rng.random(22) < 0.3),
+                      inertia_moment=rng.uniform(4, 6, 22), tr_pos=rng.uniform(-50, 50, (22, 23, 2)),
+                      tr_vel=rng.uniform(-1, 1, (22, 23, 2)), tr_pos_count=pc,
+                      tr_seen_count=np.minimum(pc + rng.integers(0, 3, (22, 23)), 1000),
+                      dir_count=rng.integers(0, 11, (22, N_SECTORS)).astype(float), count_max=1000)
+        half = rng.choice([30.0, 60.0, 90.0], 22)
+        look = looking.look_inputs(**arrays)
+        want = best_neck_numpy(half_width_deg=half, **look)
+        np.testing.assert_allclose(looking.neck_targets(half_width_deg=half, **arrays), want)
+        assert (look["known"][:, 0] == 0).all() and not look["known"][np.arange(22), np.arange(1, 23)].any()
+
+
+def test_dir_counts_compiled_update_equals_numpy():
+    rng = np.random.default_rng(5)
+    a, b = DirCounts(22), DirCounts(22)
+    for _ in range(30):
+        face, half, saw = rng.uniform(-400, 400, 22), rng.choice([30.0, 60.0, 90.0], 22), rng.random(22) < 0.5
+        a.update(face, half, saw)
+        b.update_numpy(face, half, saw)
+        np.testing.assert_array_equal(a.count, b.count)

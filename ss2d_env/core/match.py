@@ -303,33 +303,13 @@ class Match:
         self._sense()
 
     def _look_inputs(self, kind: np.ndarray, power: np.ndarray) -> dict:
-        """What each player's neck choice needs (``teams.looking.best_neck``), from its own world model.
-
-        Noise-free predictions, as a player makes them: itself and the ball at ``pos + vel`` next
-        cycle (the ball from its world model where it knows it), its body turned by
-        ``moment / (1 + inertia_moment * speed)`` where its command is a turn; the other players
-        at their believed ``pos + vel``, counted while known for fewer than 30 cycles (librcsc
-        forgets them then); the direction sectors of :attr:`dir_counts`.
-        """
+        """What each player's neck choice needs, from its own world model (``teams.looking.neck_targets``)."""
         f, p, tr = self.field, self.params, self.tracker
-        me = f.pos[1:] + f.vel[1:]
         turn = np.where(kind[1:] == TURN, clip(power[1:], p.minmoment, p.maxmoment), 0.0)
-        speed = np.hypot(f.vel[1:, 0], f.vel[1:, 1])
-        body = np.rad2deg(f.body[1:]) + turn / (1.0 + self.types.inertia_moment[1:] * speed)
-        believed = tr.pos + tr.vel  # (22, 23, 2)
-        ball_known = tr.pos_count[:, BALL] < COUNT_MAX
-        ball = np.where(ball_known[:, None], believed[:, BALL], f.pos[BALL] + f.vel[BALL])
-        rel = ball - me
-        ball_rel = np.rad2deg(_wrap(np.deg2rad(np.rad2deg(np.arctan2(rel[:, 1], rel[:, 0])) - body)))
-        known = tr.pos_count < 30
-        known[:, BALL] = False
-        known[np.arange(22), np.arange(1, 23)] = False  # self
-        n_opp = np.where(np.arange(22)[:, None] < 11, known[:, 12:], known[:, 1:12]).sum(axis=1)
-        return {"players_next": me, "self_pos": f.pos[1:], "body_next_deg": body, "known_next": believed,
-                "known_pos": tr.pos, "seen_count": tr.seen_pos_count, "known": known,
-                "all_known": known.sum(axis=1) >= 21, "opp_known": n_opp >= 11,
-                "dir_count": self.dir_counts.count, "ball_rel_deg": ball_rel,
-                "ball_seen": tr.pos_count[:, BALL] == 0}
+        return {"pos": f.pos, "vel": f.vel, "body_rad": f.body, "turn_moment": turn,
+                "inertia_moment": self.types.inertia_moment[1:], "tr_pos": tr.pos, "tr_vel": tr.vel,
+                "tr_pos_count": tr.pos_count, "tr_seen_count": tr.seen_pos_count,
+                "dir_count": self.dir_counts.count, "count_max": COUNT_MAX}
 
     def _execute(self, kind, power, direction, neck_moment) -> None:
         """Execute one cycle's commands as rcssserver 19 does, then move the field and update stamina."""

@@ -35,7 +35,8 @@ import numpy as np
 
 from ..kernels import AVAILABLE, njit
 
-__all__ = ["SCAN_SIGMA", "N_CANDIDATES", "N_SECTORS", "DirCounts", "best_neck", "best_neck_numpy"]
+__all__ = ["SCAN_SIGMA", "N_CANDIDATES", "N_SECTORS", "DirCounts", "best_neck", "best_neck_numpy", "look_inputs",
+           "neck_targets"]
 
 SCAN_SIGMA = 20.0  # [m] distance scale of a player's value (exp(-d^2 / (2 * 20^2)))
 N_CANDIDATES = 37  # neck angles tried between the window's ends (librcsc: range / 36 steps)
@@ -66,6 +67,15 @@ class DirCounts:
         ``face_deg`` (P,) the face direction of the see [deg, global]; ``half_width_deg`` (P,) half its cone;
         ``saw`` (P,) whether the player saw this cycle.
         """
+        if AVAILABLE:
+            _dir_update_compiled(self.count, np.ascontiguousarray(face_deg, dtype=np.float64),
+                                 np.ascontiguousarray(half_width_deg, dtype=np.float64),
+                                 np.ascontiguousarray(saw, dtype=np.bool_), float(SECTOR_CAP), _SECTOR_CENTRES)
+            return
+        self.update_numpy(face_deg, half_width_deg, saw)
+
+    def update_numpy(self, face_deg: np.ndarray, half_width_deg: np.ndarray, saw: np.ndarray) -> None:
+        """:meth:`update` in numpy (the reference of the compiled update)."""
         np.minimum(self.count + 1.0, SECTOR_CAP, out=self.count)
         off = np.abs(_wrap_deg(_SECTOR_CENTRES[None, :] - _wrap_deg(np.asarray(face_deg))[:, None]))
         self.count[(off < np.asarray(half_width_deg)[:, None]) & np.asarray(saw, dtype=bool)[:, None]] = 0.0
@@ -123,8 +133,9 @@ def best_neck_numpy(players_next: np.ndarray, self_pos: np.ndarray, body_next_de
     pick = np.argmax(scores, axis=1)
     by_players = cand[rows, pick]
     # the direction sectors: the cone centred on each candidate (scan) or on the window's ends (ball)
-    sec = _wrap_deg(_SECTOR_CENTRES[None, None, :] - (body[:, None] + cand)[:, :, None])  # (P, C, 72)
-    sector_sum = np.einsum("pcs,ps->pc", np.abs(_wrap_deg(sec)) < half, dir_count)
+    sector_rel = _wrap_deg(_SECTOR_CENTRES[None, :] - body[:, None])  # (P, 72)
+    sec = _wrap_deg(sector_rel[:, None, :] - cand[:, :, None])  # (P, C, 72)
+    sector_sum = np.einsum("pcs,ps->pc", np.abs(sec) < half, dir_count)
     by_sectors = cand[rows, np.argmax(sector_sum, axis=1)]
     ends = np.where(sector_sum[:, 0] > sector_sum[:, -1], lo, hi)
     scored = np.where(ball_seen, all_known, opp_known) & (scores[rows, pick] > 1e-5)
@@ -150,6 +161,7 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
     neck = np.empty(n_p)
     weight = np.zeros(n_m)
     rel_dir = np.zeros(n_m)
+    sector_rel = np.zeros(n_s)
     two_sigma2 = 2.0 * SCAN_SIGMA * SCAN_SIGMA
     for i in range(n_p):
         body = _wrap1(body_next_deg[i])
@@ -190,11 +202,15 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
             continue
         best_s, best_sc = -1.0, lo
         first_s, last_s = 0.0, 0.0
+        for k in range(n_s):
+            sector_rel[k] = _wrap1(sector_centres[k] - body)
         for c in range(n_c):
+            if not ball_seen[i] and 0 < c < n_c - 1:
+                continue  # turning to the ball: only the window's ends are compared
             cand = lo + (hi - lo) * steps[c]
             acc = 0.0
             for k in range(n_s):
-                if abs(_wrap1(_wrap1(sector_centres[k] - (body + cand)))) < half:
+                if abs(_wrap1(sector_rel[k] - cand)) < half:
                     acc += dir_count[i, k]
             if c == 0:
                 first_s = acc
@@ -230,3 +246,111 @@ def best_neck(players_next: np.ndarray, self_pos: np.ndarray, body_next_deg: np.
                                c(known, b), c(all_known, b), c(opp_known, b), c(dir_count, f64),
                                c(ball_rel_deg, f64), c(ball_seen, b), float(neck_min), float(neck_max),
                                _STEPS, _SECTOR_CENTRES)
+
+
+def look_inputs(pos: np.ndarray, vel: np.ndarray, body_rad: np.ndarray, turn_moment: np.ndarray,
+                inertia_moment: np.ndarray, tr_pos: np.ndarray, tr_vel: np.ndarray, tr_pos_count: np.ndarray,
+                tr_seen_count: np.ndarray, dir_count: np.ndarray, count_max: int) -> dict:
+    """The keyword arguments of :func:`best_neck` (but the half widths and neck range) from a match's arrays.
+
+    Args:
+        pos, vel: (23, 2) true positions [m] and velocities [m/cycle] now (0 = ball, 1..22 players).
+        body_rad: (23,) bodies [rad, global]; turn_moment: (22,) each player's turn command this
+            cycle [deg, clipped to the server's range; 0 when it does not turn].
+        inertia_moment: (22,) the players' types' inertia moments.
+        tr_pos, tr_vel, tr_pos_count, tr_seen_count: (22, 23, ...) each player's world model
+            (``core.tracker``, rows in player order).
+        dir_count: (22, 72) the players' direction sectors; count_max: the tracker's "never seen".
+
+    Noise-free predictions, as a player makes them: itself and the ball at ``pos + vel`` next cycle
+    (the ball from its world model where it knows it), its body turned by
+    ``moment / (1 + inertia_moment * speed)``; the other players at their believed ``pos + vel``,
+    counted while known for fewer than 30 cycles (librcsc forgets them then).
+    """
+    me = pos[1:] + vel[1:]
+    speed = np.hypot(vel[1:, 0], vel[1:, 1])
+    body = np.rad2deg(body_rad[1:]) + turn_moment / (1.0 + inertia_moment * speed)
+    believed = tr_pos + tr_vel
+    ball = np.where((tr_pos_count[:, 0] < count_max)[:, None], believed[:, 0], pos[0] + vel[0])
+    rel = ball - me
+    ball_rel = _wrap_deg(np.rad2deg(np.arctan2(rel[:, 1], rel[:, 0])) - body)
+    known = tr_pos_count < 30
+    known[:, 0] = False
+    known[np.arange(22), np.arange(1, 23)] = False  # self
+    n_opp = np.where(np.arange(22)[:, None] < 11, known[:, 12:], known[:, 1:12]).sum(axis=1)
+    return {"players_next": me, "self_pos": pos[1:], "body_next_deg": body, "known_next": believed,
+            "known_pos": tr_pos, "seen_count": tr_seen_count, "known": known,
+            "all_known": known.sum(axis=1) >= 21, "opp_known": n_opp >= 11, "dir_count": dir_count,
+            "ball_rel_deg": ball_rel, "ball_seen": tr_pos_count[:, 0] == 0}
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _neck_targets_compiled(pos, vel, body_rad, turn_moment, inertia_moment, tr_pos, tr_vel, tr_pos_count,
+                           tr_seen_count, dir_count, count_max, half_width_deg, neck_min, neck_max, steps,
+                           sector_centres):  # pragma: no cover - compiled
+    n_p, n_m = tr_pos_count.shape
+    players_next = np.empty((n_p, 2))
+    body = np.empty(n_p)
+    ball_rel = np.empty(n_p)
+    known_next = tr_pos + tr_vel
+    known = np.zeros((n_p, n_m), dtype=np.bool_)
+    all_known = np.zeros(n_p, dtype=np.bool_)
+    opp_known = np.zeros(n_p, dtype=np.bool_)
+    ball_seen = np.zeros(n_p, dtype=np.bool_)
+    for i in range(n_p):
+        j = i + 1
+        players_next[i, 0] = pos[j, 0] + vel[j, 0]
+        players_next[i, 1] = pos[j, 1] + vel[j, 1]
+        speed = np.hypot(vel[j, 0], vel[j, 1])
+        body[i] = np.rad2deg(body_rad[j]) + turn_moment[i] / (1.0 + inertia_moment[i] * speed)
+        if tr_pos_count[i, 0] < count_max:
+            bx, by = known_next[i, 0, 0], known_next[i, 0, 1]
+        else:
+            bx, by = pos[0, 0] + vel[0, 0], pos[0, 1] + vel[0, 1]
+        ball_rel[i] = _wrap1(np.rad2deg(np.arctan2(by - players_next[i, 1], bx - players_next[i, 0])) - body[i])
+        ball_seen[i] = tr_pos_count[i, 0] == 0
+        n_all, n_opp = 0, 0
+        for m in range(1, n_m):
+            if m != j and tr_pos_count[i, m] < 30:
+                known[i, m] = True
+                n_all += 1
+                if (m <= 11) != (j <= 11):
+                    n_opp += 1
+        all_known[i] = n_all >= 21
+        opp_known[i] = n_opp >= 11
+    return _best_neck_compiled(players_next, pos[1:], body, half_width_deg, known_next, tr_pos,
+                               tr_seen_count.astype(np.float64), known, all_known, opp_known, dir_count, ball_rel,
+                               ball_seen, neck_min, neck_max, steps, sector_centres)
+
+
+def neck_targets(pos: np.ndarray, vel: np.ndarray, body_rad: np.ndarray, turn_moment: np.ndarray,
+                 inertia_moment: np.ndarray, tr_pos: np.ndarray, tr_vel: np.ndarray, tr_pos_count: np.ndarray,
+                 tr_seen_count: np.ndarray, dir_count: np.ndarray, count_max: int, *, half_width_deg: np.ndarray,
+                 neck_min: float = -90.0, neck_max: float = 90.0) -> np.ndarray:
+    """(22,) the neck angle [deg, relative to the next body] of each player, from a match's arrays.
+
+    :func:`look_inputs` then :func:`best_neck`, in one compiled kernel (``SS2D_KERNELS=numpy``:
+    the numpy functions themselves).
+    """
+    if not AVAILABLE:
+        look = look_inputs(pos, vel, body_rad, turn_moment, inertia_moment, tr_pos, tr_vel, tr_pos_count,
+                           tr_seen_count, dir_count, count_max)
+        return best_neck_numpy(half_width_deg=half_width_deg, neck_min=neck_min, neck_max=neck_max, **look)
+    f64, c = np.float64, np.ascontiguousarray
+    return _neck_targets_compiled(c(pos, f64), c(vel, f64), c(body_rad, f64), c(turn_moment, f64),
+                                  c(inertia_moment, f64), c(tr_pos, f64), c(tr_vel, f64), c(tr_pos_count),
+                                  c(tr_seen_count), c(dir_count, f64), int(count_max), c(half_width_deg, f64),
+                                  float(neck_min), float(neck_max), _STEPS, _SECTOR_CENTRES)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _dir_update_compiled(count, face_deg, half_width_deg, saw, cap, sector_centres):  # pragma: no cover
+    n_p, n_s = count.shape
+    for i in range(n_p):
+        for k in range(n_s):
+            count[i, k] = min(count[i, k] + 1.0, cap)
+        if saw[i]:
+            face = _wrap1(face_deg[i])
+            for k in range(n_s):
+                if abs(_wrap1(sector_centres[k] - face)) < half_width_deg[i]:
+                    count[i, k] = 0.0

@@ -19,7 +19,7 @@ from ..fastmath import clip
 from ..fastmath import wrap_angle as _wrap
 from ..params import ServerParams
 from ..sensor import half_cone_rad
-from .looking import best_neck
+from .looking import neck_targets
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 
@@ -325,7 +325,7 @@ class TeamPair:
         its other behaviours it ends at 29/43/28 % narrow/normal/wide (STATS.md); the style
         defaults 15/30 m are calibrated to reproduce those shares on our games.
 
-        Neck: with ``look`` (the keyword arguments of :func:`.looking.best_neck` but the half
+        Neck: with ``look`` (the keyword arguments of :func:`.looking.neck_targets` but the half
         widths, from each player's world model) helios-base's ``Neck_TurnToBallOrScan(0)``: scan
         for the most valuable players after a see that showed the ball, else keep the ball in
         the next cone while scanning with the rest of it (``teams.looking``). Without ``look`` the
@@ -341,5 +341,5 @@ class TeamPair:
         if look is not None:
             p = self.params
             next_half = np.rad2deg(half_cone_rad(req, p))  # the width requested now is the next see's
-            target = best_neck(half_width_deg=next_half, neck_min=p.minneckang, neck_max=p.maxneckang, **look)
+            target = neck_targets(half_width_deg=next_half, neck_min=p.minneckang, neck_max=p.maxneckang, **look)
         return req, clip(target - neck_deg, -180.0, 180.0)
