@@ -314,11 +314,24 @@ def _bench_hearing(args) -> int:
         rows[ref] = mean_stats(real)
     rows["simulated, shirts l5 l9 l10 r5 r9"] = sim["mean"]
     rows["simulated, all 20 field players"] = sim["all_field"]
+    watch = {"simulated, field players": sim["ball_watch"]} if sim["ball_watch"] else {}
+    if args.real:
+        from .realgames.ball_watch import real_ball_watch
+
+        for d in args.real:
+            try:
+                watch[f"real {Path(d).name}"] = real_ball_watch(d)["mean"]
+            except FileNotFoundError:  # a game directory without see files: no ball-watch row
+                pass
     if args.json:
-        print(json.dumps({"simulated": sim, "real": rows.get(ref)}))
+        print(json.dumps({"simulated": sim, "real": rows.get(ref), "ball_watch": watch}))
         return 0
     print(f"{args.games} simulated games x {args.cycles} cycles (seeds from {args.seed}), communication on")
     print(format_hearing(rows, ref))
+    if watch:
+        print("\n| sees showing the ball | sees | ball | ball with velocity |\n|---|---|---|---|")
+    for name, w in watch.items():
+        print(f"| {name} | {w['sees']} | {100 * w['ball']:.1f} % | {100 * w['ball_velocity']:.1f} % |")
     return 0
 
 

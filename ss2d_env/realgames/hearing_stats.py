@@ -149,13 +149,22 @@ def mean_stats(stats: list[dict]) -> dict:
     return {"updates_per_frame": float(np.mean(ups)) if ups else None, "share": share, "observers": len(stats)}
 
 
-def simulated_pos_counts(match, observers) -> np.ndarray:
-    """Play ``match`` to its end; (T, len(observers), 23) each observer's tracker ``pos_count`` after every cycle."""
-    rows = np.asarray(match.tracker.rows(np.asarray(observers, dtype=np.int64)))
+def simulated_pos_counts(match, observers, ball_watch: dict | None = None) -> np.ndarray:
+    """Play ``match`` to its end; (T, len(observers), 23) each observer's tracker ``pos_count`` after every cycle.
+
+    ``ball_watch``: a dict to gather the observers' play_on sees that showed the ball
+    (``realgames.ball_watch.count_ball_watch``).
+    """
+    from .ball_watch import count_ball_watch
+
+    obs = np.asarray(observers, dtype=np.int64)
+    rows = np.asarray(match.tracker.rows(obs))
     out = []
     while not match.done:
         match.step()
         out.append(match.tracker.pos_count[rows].copy())
+        if ball_watch is not None:
+            count_ball_watch(match, rows, obs, ball_watch)
     return np.array(out)
 
 
@@ -164,21 +173,26 @@ def simulated_hearing_stats(*, games: int = 2, cycles: int = 3000, seed: int = 1
     """:func:`hearing_stats` of simulated games (default match with communication), per observer and mean.
 
     ``observers``: object indices 1..22 (default: shirts 5, 9, 10 of the left team and 5, 9 of the
-    right, the real games' field observers); all field players' mean is given too (``all_field``).
+    right, the real games' field observers); all field players' mean is given too (``all_field``),
+    and the share of the field players' play_on sees that showed the ball (``ball_watch``,
+    ``realgames.ball_watch``).
     Games use seeds ``seed``, ``seed + 1``, ...
     """
     from tqdm import tqdm
 
     from ss2d_env.core.match import Match, MatchConfig
 
+    from .ball_watch import ball_watch_shares
+
     if games < 1 or cycles < 1:
         raise ValueError(f"games and cycles must be >= 1, got games={games}, cycles={cycles}")
     field = [i for i in range(1, 23) if i not in (1, 12)]
     per: dict[int, list] = {o: [] for o in observers}
     every: list[dict] = []
+    watch: dict = {}
     for g in tqdm(range(games), desc="simulated games", unit="game", disable=not progress):
         match = Match(MatchConfig(**{**(config or {}), "max_cycles": cycles}), seed=seed + g)
-        pc = simulated_pos_counts(match, field)
+        pc = simulated_pos_counts(match, field, watch)
         for k, o in enumerate(field):
             st = hearing_stats(pc[:, k, [j for j in range(1, 23) if j != o]])
             every.append(st)
@@ -186,6 +200,7 @@ def simulated_hearing_stats(*, games: int = 2, cycles: int = 3000, seed: int = 1
                 per[o].append(st)
     return {"observers": {str(o): mean_stats(v) for o, v in per.items()},
             "mean": mean_stats([s for v in per.values() for s in v]), "all_field": mean_stats(every),
+            "ball_watch": ball_watch_shares(watch) if watch.get("sees") else None,
             "games": games, "cycles": cycles, "seed": seed}
 
 
