@@ -58,6 +58,7 @@ MODULES = {
     "scripted": ("ss2d_env/core/teams/scripted.py", _MATCH),
     "stamina": ("ss2d_env/core/stamina.py", ["tests/test_stamina.py", "tests/test_check_physics.py"]),
     "collisions": ("ss2d_env/core/collisions.py", ["tests/test_collisions.py"]),
+    "looking": ("ss2d_env/core/teams/looking.py", ["tests/test_looking.py"]),
     # core: hearing
     "talk": ("ss2d_env/core/teams/talk.py", ["tests/test_talk.py", "tests/test_match_hearing.py"]),
     "audio": ("ss2d_env/core/audio.py", ["tests/test_audio_channel.py", "tests/test_match_hearing.py"]),
@@ -66,6 +67,9 @@ MODULES = {
     "see_message": ("ss2d_env/core/see_message.py", _SENSOR),
     "tracker": ("ss2d_env/core/tracker.py", ["tests/test_kernels.py", "tests/test_episodes.py"] + _EST),
     "localization": ("ss2d_env/core/localization.py", ["tests/test_localization.py"]),
+    # real games: how much world models hear, how often players see the ball
+    "hearing_stats": ("ss2d_env/realgames/hearing_stats.py", ["tests/test_hearing_stats.py"]),
+    "ball_watch": ("ss2d_env/realgames/ball_watch.py", ["tests/test_ball_watch.py"]),
     # estimators
     "base": ("estimators/base.py", _EST + ["tests/test_layout.py"]),
     "last_seen": ("estimators/last_seen.py", _EST),
@@ -83,7 +87,7 @@ MODULES = {
 }
 CAUGHT = {"killed", "timeout", "segfault", "caught by type check"}
 # numba cannot compile mutmut's trampolines: these modules run their pure-Python twin under mutation
-MODULE_ENV = {"collisions": {"SS2D_KERNELS": "numpy"}}
+MODULE_ENV = {"collisions": {"SS2D_KERNELS": "numpy"}, "looking": {"SS2D_KERNELS": "numpy"}}
 
 
 def _status(code) -> str:
