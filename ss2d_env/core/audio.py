@@ -30,7 +30,7 @@ from . import say_messages as sm
 from .constants import COUNT_MAX
 from .hear import HearRules
 from .heard_items import heard_objects
-from .teams.talk import Talk, velocity_changed
+from .teams.talk import Talk, talk_tables, velocity_changed
 
 __all__ = ["AudioChannel", "ball_velocity_changed", "NO_SPEAKER"]
 
@@ -44,8 +44,12 @@ _NO_DRAWS = np.zeros(0)
 def ball_velocity_changed(prev_vel, vel, ball_decay: float) -> bool:
     """The helios-base "ball velocity changed" test [m/cycle] (one velocity; ``teams.talk.velocity_changed`` per row).
 
-    Faster by 0.1, slower than half the decayed speed, or turned by more than 20 deg.
+    Faster by 0.1, slower than half the decayed speed, or turned by more than 20 deg. Compiled
+    (``audio_kernels.velocity_changed``, the same rule) unless the kernels are off.
     """
+    if ak.ENABLED:
+        return bool(ak.velocity_changed(float(prev_vel[0]), float(prev_vel[1]), float(vel[0]), float(vel[1]),
+                                        float(ball_decay)))
     rows = np.asarray([prev_vel, vel], dtype=np.float64)
     return bool(velocity_changed(rows[:1], rows[1:], ball_decay)[0])
 
@@ -69,6 +73,7 @@ class AudioChannel:
         self.said = 0  # messages said so far
         self.delivered = 0  # teammate messages delivered so far
         self._said = None  # (the pending says as the talk made them, their decoded tables)
+        self._spare = talk_tables()  # the arrays the next says are decoded into (two sets in turn)
         self._all_heard = None  # the tracker whose 22 players' rows the compiled path checked
 
     def deliver(self, choices: np.ndarray | None = None) -> np.ndarray:
@@ -119,7 +124,8 @@ class AudioChannel:
             self._hear_reference(tracker, choices)
         if ak.ENABLED:
             says, att, tables = self.talk.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed,
-                                                        stamina)
+                                                        stamina, out=self._spare)
+            self._spare = self._said[1] if self._said is not None else talk_tables()
             self._said = (list(says), tables)
         else:
             says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
@@ -140,17 +146,17 @@ class AudioChannel:
         tables = self._tables()
         if tables is None:
             return False
-        spk, oi, op, ov, count = tables
+        spk, m, oi, op, ov, count = tables[:6]
         st = tracker.state
         heard = np.empty(_N, dtype=np.int64)
         use = choices is not None
-        args = [spk, self.pending_pos, self.attention, float(self.rules.audio_cut_dist) ** 2,
+        args = [spk, m, self.pending_pos, self.attention, float(self.rules.audio_cut_dist) ** 2,
                 choices if use else heard, use, _NO_DRAWS, False, oi, op, ov, count, self.heard_speaker, heard,
                 self.heard_pos, self.heard_vel, self.heard_count, self.heard_from, COUNT_MAX,
                 tracker._row_lut, st.pos, st.vel, st.counts, st.dist_error]
         got = ak.deliver_hear(*args)
         if got < 0:  # the uniform picks: one rng.random(k) call, as the reference
-            args[6], args[7] = np.asarray(self.rng.random(-got), dtype=np.float64), True
+            args[7], args[8] = np.asarray(self.rng.random(-got), dtype=np.float64), True
             got = ak.deliver_hear(*args)
         self.heard_speaker = heard
         self.delivered += got
@@ -160,26 +166,25 @@ class AudioChannel:
         """The pending says decoded (``Talk.decide_tables``' layout), or None if one cannot be tabled."""
         if self._said is not None and self._said[0] == self.pending:
             return self._said[1]
+        self._said = None  # the says were changed from outside: decoded afresh below
         m = len(self.pending)
-        spk = np.array([s for s, _ in self.pending], dtype=np.int64)
-        if m and (spk.min() < 1 or spk.max() >= _N):
+        if m > 22:
             return None
-        buf = np.zeros((m, sm.SAY_MSG_SIZE), dtype=np.uint8)
-        lengths = np.zeros(m, dtype=np.int64)
+        spk, _, oi, op, ov, count, buf, lengths = tables = talk_tables()
+        spk[:m] = [s for s, _ in self.pending]
+        if m and (spk[:m].min() < 1 or spk[:m].max() >= _N):
+            return None
         texts = [text for _, text in self.pending]
         for k, text in enumerate(texts):
             if text.isascii():
                 raw = text[:sm.SAY_MSG_SIZE].encode("ascii")
                 buf[k, :len(raw)] = np.frombuffer(raw, dtype=np.uint8)
                 lengths[k] = len(text)
-        oi = np.zeros((m, ak.MAX_OBJECTS), dtype=np.int64)
-        op = np.full((m, ak.MAX_OBJECTS, 2), np.nan)
-        ov = np.full((m, ak.MAX_OBJECTS, 2), np.nan)
-        count = np.zeros(m, dtype=np.int64)
-        ak.decode_objects(buf, lengths, spk > 11, ak.CHAR_LUT, ak.BALL_SPEED_MAX, oi, op, ov, count)
-        count[[not t.isascii() for t in texts]] = -1
-        for k in np.nonzero(count < 0)[0]:  # items the kernel does not read: librcsc's decoder in Python
-            objs = self._objects(int(spk[k]), texts[k])
+        ak.decode_objects(buf[:m], lengths[:m], spk[:m] > 11, ak.CHAR_LUT, ak.BALL_SPEED_MAX, oi, op, ov, count)
+        for k, text in enumerate(texts):
+            if count[k] >= 0 and text.isascii():
+                continue
+            objs = self._objects(int(spk[k]), text)  # items the kernel does not read: librcsc's decoder in Python
             if len(objs) > ak.MAX_OBJECTS:
                 return None
             for o, ob in enumerate(objs):
@@ -187,7 +192,7 @@ class AudioChannel:
                 op[k, o] = ob.pos
                 ov[k, o] = ob.vel if ob.vel is not None else (np.nan, np.nan)
             count[k] = len(objs)
-        return spk, oi, op, ov, count
+        return (spk, m) + tables[2:]
 
     def _hear_reference(self, tracker, choices) -> None:
         heard = self.deliver(choices)

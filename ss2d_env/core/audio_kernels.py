@@ -29,7 +29,7 @@ from . import say_messages as sm
 from .kernels import AVAILABLE, njit
 
 __all__ = ["AVAILABLE", "ENABLED", "BALL_SPEED_MAX", "CHARS", "CHAR_LUT", "MAX_OBJECTS", "decode_objects",
-           "talk_decide", "deliver_hear", "tracker_hear"]
+           "talk_decide", "deliver_hear", "tracker_hear", "velocity_changed"]
 
 ENABLED = AVAILABLE  # the callers use the kernels while True (tests set it False to run the reference)
 MAX_OBJECTS = 10  # [objects] per message in the decoded tables (a 10-character say tells of 3 at most)
@@ -176,18 +176,14 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             k = _put(k, _player_index(u, right), dx * 1.0 - 52.5, dy * 1.0 - 34.0, _NAN, _NAN, right, oi, op, ov, m)
         elif h != _S:
             v = _decode_int(buf, i + 1, 3 * npl, lut)
-            dy = np.empty(npl, dtype=np.int64)
-            dx = np.empty(npl, dtype=np.int64)
-            du = np.empty(npl, dtype=np.int64)
-            for q in range(npl):  # least significant first: y, x, unum - 1 of the last player first
-                dy[q] = v % 109
-                v //= 109
-                dx[q] = v % 168
-                v //= 168
-                du[q] = v % 22
-                v //= 22
-            for q in range(npl - 1, -1, -1):
-                k = _put(k, _player_index(du[q] + 1, right), dx[q] * 0.63 - 52.5, dy[q] * 0.63 - 34.0, _NAN, _NAN,
+            for q in range(npl - 1, -1, -1):  # the most significant player first: unum - 1, x, y
+                w = v
+                for _ in range(q):
+                    w //= 109 * 168 * 22
+                dy = w % 109
+                dx = (w // 109) % 168
+                du = (w // (109 * 168)) % 22
+                k = _put(k, _player_index(du + 1, right), dx * 0.63 - 52.5, dy * 0.63 - 34.0, _NAN, _NAN,
                          right, oi, op, ov, m)
         i += length
     return k
@@ -201,7 +197,8 @@ def decode_objects(buf, lengths, right, lut, vmax, oi, op, ov, count):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _velocity_changed(px, py, cx, cy, decay):
+def velocity_changed(px, py, cx, cy, decay):
+    """teams.talk.velocity_changed of one pair of velocities [m/cycle]: (px, py) before, (cx, cy) now."""
     ps = math.hypot(px, py)
     cs = math.hypot(cx, cy)
     turn = (math.atan2(cy, cx) - math.atan2(py, px)) * _RAD2DEG
@@ -217,35 +214,32 @@ def _norm_deg(deg):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, stamina,
-             ball_decay, last_said, chars, buf, m):
-    """Talk._message of speaker row r into buf[m]: the text's length (0: no say)."""
+             ball_decay, last_said, chars, buf, m, score, taken, players):
+    """Talk._message of speaker row r into buf[m]: the text's length (0: no say); score/taken/players scratch."""
     me = r + 1
     side = r // 11
     right = side == 1
     bx, by = tpos[r, 0, 0], tpos[r, 0, 1]
-    score = np.empty(23)
     for i in range(23):  # talk_priorities
         cnt = counts[1, r, i]
-        sc = float(cycle - last_said[side, i])
-        d = math.hypot(tpos[r, i, 0] - bx, (tpos[r, i, 1] - by) * 0.5)
-        sc = sc * math.exp(-(d * d) / 1800.0) * math.pow(0.3, float(min(cnt, 50)))
-        known = (ident[r, i] and cnt <= 1) or i == me
         if i == 0:
             if not ball_ok:
                 sc = -_INF
             else:
                 sc = 1000.0 if (changed or should) else float(cycle - last_said[side, 0]) * 0.5
-        elif not known:
+        elif (ident[r, i] and cnt <= 1) or i == me:  # known (the others' scores are dropped)
+            d = math.hypot(tpos[r, i, 0] - bx, (tpos[r, i, 1] - by) * 0.5)
+            sc = float(cycle - last_said[side, i]) * math.exp(-(d * d) / 1800.0) * math.pow(0.3, float(min(cnt, 50)))
+        else:
             sc = -_INF
         if sc <= 0.1:
             sc = -_INF
         score[i] = sc
     # the best objects in order (ties by index, as the stable sort)
-    players = np.empty(3, dtype=np.int64)
     npl = 0
     with_ball = False
     pair = False
-    taken = np.zeros(23, dtype=np.bool_)
+    taken[:] = False
     for _ in range(23):
         best = -1
         for i in range(23):
@@ -365,9 +359,12 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, cycle
         others = _INF
         for k in range(11):
             j = first + k
+            mc = counts[1, r, j]
+            if mc >= 10 and k != selfk:
+                dball[r, k] = _NAN  # never read: such a teammate neither kicks, nor is a candidate
+                continue
             d = math.hypot(tpos[r, j, 0] - bx, tpos[r, j, 1] - by)
             dball[r, k] = d
-            mc = counts[1, r, j]
             if d <= kick_area and mc <= 1:
                 kickable = True
             if mc < 10 and k != selfk:
@@ -376,18 +373,16 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, cycle
         opp_min = _INF
         for k in range(11):
             j = ofirst + k
-            d = math.hypot(tpos[r, j, 0] - bx, tpos[r, j, 1] - by)
-            oc = counts[1, r, j]
-            if d < 2.0 and oc <= 1:
-                opp_near = True
-            if oc <= 1:
+            if counts[1, r, j] <= 1:
+                d = math.hypot(tpos[r, j, 0] - bx, tpos[r, j, 1] - by)
+                opp_near = opp_near or d < 2.0
                 opp_min = _minp(opp_min, d)
         ball_ok[r] = (counts[1, r, 0] == 0) and (counts[2, r, 0] <= 1) and not kickable
         bvx, bvy = tvel[r, 0, 0], tvel[r, 0, 1]
         ball_fast = math.hypot(bvx, bvy) > 1.0
         fresh = counts[2, r, 0] <= 1
         changed[r] = ball_changed or (fresh and prev_valid[r]
-                                      and _velocity_changed(prev_vel[r, 0], prev_vel[r, 1], bvx, bvy, ball_decay))
+                                      and velocity_changed(prev_vel[r, 0], prev_vel[r, 1], bvx, bvy, ball_decay))
         if fresh:
             prev_vel[r, 0] = bvx
             prev_vel[r, 1] = bvy
@@ -404,11 +399,14 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, cycle
         else:
             senders[s] = 11 * s + 2 + cycle % 10
     n = 0
+    score = np.empty(23)
+    taken = np.empty(23, dtype=np.bool_)
+    players = np.empty(3, dtype=np.int64)
     for r in range(22):
         if not (should[r] or r + 1 == senders[0] or r + 1 == senders[1]):
             continue
         length = _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok[r], changed[r],
-                          should[r], stamina[r + 1], ball_decay, last_said, chars, buf, n)
+                          should[r], stamina[r + 1], ball_decay, last_said, chars, buf, n, score, taken, players)
         if length > 0:
             spk[n] = r + 1
             lengths[n] = length
@@ -474,17 +472,16 @@ def tracker_hear(rows, obs, hp, hv, has_vel, tpos, tvel, counts, dist_error, ok)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def deliver_hear(spk, ppos, attention, cut2, choices, use_choices, draws, have_draws,
+def deliver_hear(spk, m_n, ppos, attention, cut2, choices, use_choices, draws, have_draws,
                  oi, op, ov, ocount, old_heard, heard, heard_pos, heard_vel, heard_count, heard_from, count_max,
                  row_lut, tpos, tvel, counts, dist_error):
     """AudioChannel.deliver then the hearing part of AudioChannel.step; returns the messages delivered.
 
     Returns -k, with nothing changed, when k uniform draws are needed and ``have_draws`` is False
-    (the caller draws ``rng.random(k)`` and calls again). ``spk`` (M,) the pending speakers
+    (the caller draws ``rng.random(k)`` and calls again). ``spk[:m_n]`` the pending speakers
     (their decoded says in ``oi``/``op``/``ov``/``ocount``, -1 = decode in Python first),
     ``ppos`` (23, 2) the positions they said them at; ``heard`` (23,) out: whom each listener hears.
     """
-    m_n = len(spk)
     for i in range(23):
         heard[i] = -1
     if m_n > 0:

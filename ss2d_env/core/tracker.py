@@ -315,11 +315,16 @@ class Tracker:
                   ) -> np.ndarray:
         """:meth:`hear` for several observers at once: ``heard_pos`` (M, 23, 2), ``heard_vel`` (M, 23, 2) or None.
 
-        Returns the (M, 23) mask of replaced slots.
+        Returns the (M, 23) mask of replaced slots. Compiled (``audio_kernels.tracker_hear``) unless
+        the kernels are off.
         """
+        from . import audio_kernels  # here: Tracker owns only its hearing's use of it
+
         obs = np.asarray(observer_index, dtype=np.int64)
         r = self.rows(obs)
         hp = np.asarray(heard_pos, dtype=np.float64)
+        if audio_kernels.ENABLED and hp.shape == (len(obs), N_OBJECTS, 2):
+            return self._hear_compiled(obs, r, hp, heard_vel)
         heard = np.isfinite(hp).all(axis=2)
         heard[:, 0] = False
         heard[np.arange(len(obs)), obs] = False
@@ -339,6 +344,19 @@ class Tracker:
             v_ok = np.isfinite(hv).all(axis=1)
             self.vel[row[v_ok], jj[v_ok]] = hv[v_ok]
             self.counts[2, row[v_ok], jj[v_ok]] = 1
+        return ok
+
+    def _hear_compiled(self, obs, rows, hp, heard_vel) -> np.ndarray:
+        from . import audio_kernels
+
+        hp = np.ascontiguousarray(hp)
+        hv = hp if heard_vel is None else np.ascontiguousarray(heard_vel, dtype=np.float64)
+        if hv.shape != hp.shape:
+            raise ValueError(f"heard_vel must have heard_pos's shape {hp.shape}, got {hv.shape}")
+        ok = np.zeros((len(obs), N_OBJECTS), dtype=bool)
+        st = self._state
+        audio_kernels.tracker_hear(rows, obs, hp, hv, heard_vel is not None, st.pos, st.vel,
+                                   st.counts, st.dist_error, ok)
         return ok
 
     def known(self) -> np.ndarray:

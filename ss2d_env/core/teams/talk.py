@@ -38,7 +38,7 @@ from .. import audio_kernels as ak
 from .. import say_messages as sm
 from ..constants import COUNT_MAX
 
-__all__ = ["Talk", "talk_priorities", "velocity_changed"]
+__all__ = ["Talk", "talk_priorities", "talk_tables", "velocity_changed"]
 
 _VARIANCE = 30.0  # [m] helios-base's distance_rate variance
 _Y_RATE = 0.5
@@ -112,31 +112,28 @@ class Talk:
         return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
 
     def decide_tables(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
-                      ball_changed: bool, stamina: np.ndarray):
+                      ball_changed: bool, stamina: np.ndarray, out: tuple | None = None):
         """:meth:`decide` by the compiled kernel, with the says decoded: ``(says, attention, tables)``.
 
-        ``tables`` = (speakers (M,), object indices (M, 10), global positions (M, 10, 2) [m],
-        velocities (M, 10, 2) [m/cycle] (NaN: none), object counts (M,)): what ``decode_say`` +
-        ``heard_objects`` of each said text give, for the next cycle's hearing.
+        ``tables`` = (speakers (22,), M the number of says, object indices (22, 10), global
+        positions (22, 10, 2) [m], velocities (22, 10, 2) [m/cycle] (NaN: none), object counts
+        (22,), texts (22, 10) uint8, lengths (22,)), the first M rows used: what ``decode_say`` +
+        ``heard_objects`` of each said text give, for the next cycle's hearing. ``out``: the
+        arrays to fill (a previous call's ``tables``), else new ones.
         """
         st = tracker.state
-        spk = np.empty(22, dtype=np.int64)
-        buf = np.empty((22, sm.SAY_MSG_SIZE), dtype=np.uint8)
-        lengths = np.empty(22, dtype=np.int64)
+        spk, _, oi, op, ov, count, buf, lengths = out if out is not None else talk_tables()
         attention = np.empty(23, dtype=np.int64)
-        oi = np.empty((22, ak.MAX_OBJECTS), dtype=np.int64)
-        op = np.empty((22, ak.MAX_OBJECTS, 2))
-        ov = np.empty((22, ak.MAX_OBJECTS, 2))
-        count = np.empty(22, dtype=np.int64)
         f64 = np.float64
-        pos, vel, body, stamina = (np.ascontiguousarray(a, f64) for a in (pos, vel, body, stamina))
-        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, int(cycle),
-                           bool(play_on), bool(ball_changed), self._kick_area, self.params.ball_decay, self.last_said,
-                           self._prev_ball_vel, self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT,
-                           spk, buf, lengths, attention, oi, op, ov, count)
-        spk = spk[:n]
-        says = [(s, buf[k, :lengths[k]].tobytes().decode("ascii")) for k, s in enumerate(spk.tolist())]
-        return says, attention, (spk, oi[:n], op[:n], ov[:n], count[:n])
+        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, np.ascontiguousarray(pos, f64),
+                           np.ascontiguousarray(vel, f64), np.ascontiguousarray(body, f64),
+                           np.ascontiguousarray(stamina, f64), int(cycle), bool(play_on), bool(ball_changed),
+                           self._kick_area, self.params.ball_decay, self.last_said, self._prev_ball_vel,
+                           self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT, spk, buf, lengths, attention, oi, op, ov, count)
+        raw = buf.tobytes().decode("latin-1")
+        w = buf.shape[1]
+        says = [(s, raw[w * k:w * k + ln]) for k, (s, ln) in enumerate(zip(spk[:n].tolist(), lengths[:n].tolist()))]
+        return says, attention, (spk, n, oi, op, ov, count, buf, lengths)
 
     def _decide_reference(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray,
                           body: np.ndarray, ball_changed: bool, stamina: np.ndarray
@@ -256,6 +253,13 @@ class Talk:
         if text:
             last[told] = cycle
         return text
+
+
+def talk_tables() -> tuple:
+    """Empty arrays for :meth:`Talk.decide_tables`' ``tables`` (M = 0)."""
+    return (np.zeros(22, dtype=np.int64), 0, np.zeros((22, ak.MAX_OBJECTS), dtype=np.int64),
+            np.full((22, ak.MAX_OBJECTS, 2), np.nan), np.full((22, ak.MAX_OBJECTS, 2), np.nan),
+            np.zeros(22, dtype=np.int64), np.zeros((22, sm.SAY_MSG_SIZE), dtype=np.uint8), np.zeros(22, dtype=np.int64))
 
 
 def velocity_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndarray:
