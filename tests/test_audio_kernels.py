@@ -195,3 +195,30 @@ def test_the_channel_still_decodes_a_say_changed_from_outside():
     # by hand: x index rint(62.5 / 0.63) = 99 -> 9.87 m, y index rint(39 / 0.63) = 62 -> 5.06 m
     assert ch.heard_pos[1, 5] == pytest.approx((99 * 0.63 - 52.5, 62 * 0.63 - 34.0))
     assert np.isnan(ch.heard_pos[1, 6]).all() and ch.heard_from[1, 5] == 3
+
+
+def test_the_compiled_talk_needs_the_22_players_slots():
+    """A tracker of fewer observers is refused with the shapes named (the kernel reads rows 0..21 unchecked)."""
+    rng = np.random.default_rng(0)
+    tr = Tracker(P, np.arange(1, 12))
+    with pytest.raises(ValueError, match=r"22 players' tracker slots .* got \(11, 23, 2\)"):
+        Talk(P).decide(5, True, tr, *_truth(rng)[:3], False, np.full(23, 8000.0))
+
+
+def test_pending_position_and_attention_set_from_outside_in_other_dtypes():
+    """The kernels get float64/int64 arrays whatever dtype was assigned; the result is the reference's."""
+    def run():
+        ch = AudioChannel(P, np.random.default_rng(0))
+        tr = _tracker(_random_state(np.random.default_rng(1)))
+        ch.pending = [(2, sm.encode_say([sm.Players(((7, (1.0, 2.0)),))])), (4, "Pabc")]
+        ch.pending_pos = np.zeros((23, 2), dtype=np.int32)
+        ch.attention = np.full(23, -1, dtype=np.int8)
+        ch._hear_reference(tr, None) if not ak.ENABLED else ch._compiled_step(tr, None)
+        return ch.heard_speaker.tolist(), ch.heard_pos.tobytes(), repr(ch.rng.bit_generator.state)
+
+    mp = pytest.MonkeyPatch()
+    try:
+        fast, ref = _both(mp, run)
+    finally:
+        mp.undo()
+    assert fast == ref and sorted(set(fast[0])) == [-1, 2, 4]

@@ -75,6 +75,7 @@ class AudioChannel:
         self._said = None  # (the pending says as the talk made them, their decoded tables)
         self._spare = talk_tables()  # the arrays the next says are decoded into (two sets in turn)
         self._all_heard = None  # the tracker whose 22 players' rows the compiled path checked
+        self._own = None  # (pending_pos, attention) as step set them
 
     def deliver(self, choices: np.ndarray | None = None) -> np.ndarray:
         """Which speaker each listener hears this cycle (23,), by the rules (or the recorded ``choices``).
@@ -132,6 +133,7 @@ class AudioChannel:
         self.pending = says
         self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
         self.attention = att
+        self._own = (self.pending_pos, self.attention)  # what the kernels may read unchecked
         self.said += len(says)
 
     def _compiled_step(self, tracker, choices) -> bool:
@@ -143,6 +145,14 @@ class AudioChannel:
             self._all_heard = tracker
         if choices is not None and (choices.shape != (_N,) or choices.min() < NO_SPEAKER or choices.max() >= _N):
             return False
+        if self._own is None or self.pending_pos is not self._own[0] or self.attention is not self._own[1]:
+            # set from outside: the kernel needs (23, 2) float64 and (23,) int64
+            pp, att = np.asarray(self.pending_pos), np.asarray(self.attention)
+            if pp.shape != (_N, 2) or att.shape != (_N,):
+                return False
+            self.pending_pos = np.ascontiguousarray(pp, dtype=np.float64)
+            self.attention = np.ascontiguousarray(att, dtype=np.int64)
+            self._own = (self.pending_pos, self.attention)
         tables = self._tables()
         if tables is None:
             return False

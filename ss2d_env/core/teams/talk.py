@@ -125,9 +125,15 @@ class Talk:
         spk, _, oi, op, ov, count, buf, lengths = out if out is not None else talk_tables()
         attention = np.empty(23, dtype=np.int64)
         f64 = np.float64
-        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, np.ascontiguousarray(pos, f64),
-                           np.ascontiguousarray(vel, f64), np.ascontiguousarray(body, f64),
-                           np.ascontiguousarray(stamina, f64), int(cycle), bool(play_on), bool(ball_changed),
+        pos, vel = np.ascontiguousarray(pos, f64), np.ascontiguousarray(vel, f64)
+        body, stamina = np.ascontiguousarray(body, f64), np.ascontiguousarray(stamina, f64)
+        if st.pos.shape != (22, 23, 2) or pos.shape != (23, 2) or vel.shape != (23, 2) or body.shape != (23,) \
+                or stamina.shape != (23,):
+            raise ValueError(f"the talk needs the 22 players' tracker slots (22, 23, 2) and the true state (23, ...), "
+                             f"got {st.pos.shape}, pos {pos.shape}, vel {vel.shape}, body {body.shape}, "
+                             f"stamina {stamina.shape}")
+        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, int(cycle),
+                           bool(play_on), bool(ball_changed),
                            self._kick_area, self.params.ball_decay, self.last_said, self._prev_ball_vel,
                            self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT, spk, buf, lengths, attention, oi, op, ov, count)
         raw = buf.tobytes().decode("latin-1")
