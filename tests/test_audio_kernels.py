@@ -222,3 +222,21 @@ def test_pending_position_and_attention_set_from_outside_in_other_dtypes():
     finally:
         mp.undo()
     assert fast == ref and sorted(set(fast[0])) == [-1, 2, 4]
+
+
+def test_heard_arrays_replaced_from_outside_leave_it_to_the_reference(monkeypatch):
+    """A heard array of another dtype is never handed to a kernel (it writes them unchecked): the reference hears."""
+    def run(check=False):
+        rng = np.random.default_rng(4)
+        ch = AudioChannel(P, np.random.default_rng(0))
+        tr = _tracker(_random_state(rng))
+        ch.step(tr, 10, True, *_truth(rng, half=10.0), False)
+        ch.heard_count = ch.heard_count.astype(np.int32)
+        if check:
+            return ch._compiled_step(_tracker(tr.state), None)
+        ch.step(tr, 11, True, *_truth(rng, half=10.0), False)
+        return ch.heard_speaker.tolist(), ch.heard_count.tolist(), ch.pending, ch.delivered
+
+    assert run(check=True) is False
+    fast, ref = _both(monkeypatch, run)
+    assert fast == ref and fast[3] > 0

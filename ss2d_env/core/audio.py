@@ -133,7 +133,8 @@ class AudioChannel:
         self.pending = says
         self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
         self.attention = att
-        self._own = (self.pending_pos, self.attention)  # what the kernels may read unchecked
+        if self._own is not None:  # what the kernels may read unchecked (set by _arrays_ok)
+            self._own = (self.pending_pos, att) + self._own[2:]
         self.said += len(says)
 
     def _compiled_step(self, tracker, choices) -> bool:
@@ -145,19 +146,18 @@ class AudioChannel:
             self._all_heard = tracker
         if choices is not None and (choices.shape != (_N,) or choices.min() < NO_SPEAKER or choices.max() >= _N):
             return False
-        if self._own is None or self.pending_pos is not self._own[0] or self.attention is not self._own[1]:
-            # set from outside: the kernel needs (23, 2) float64 and (23,) int64
-            pp, att = np.asarray(self.pending_pos), np.asarray(self.attention)
-            if pp.shape != (_N, 2) or att.shape != (_N,):
-                return False
-            self.pending_pos = np.ascontiguousarray(pp, dtype=np.float64)
-            self.attention = np.ascontiguousarray(att, dtype=np.int64)
-            self._own = (self.pending_pos, self.attention)
+        own = self._own
+        if (own is None or own[0] is not self.pending_pos or own[1] is not self.attention
+                or own[2] is not self.heard_speaker or own[3] is not self.heard_pos or own[4] is not self.heard_vel
+                or own[5] is not self.heard_count or own[6] is not self.heard_from) and not self._arrays_ok():
+            return False
+        st = tracker.state
+        if st.pos.shape != (22, _N, 2) or st.counts.shape != (4, 22, _N):
+            return False
         tables = self._tables()
         if tables is None:
             return False
         spk, m, oi, op, ov, count = tables[:6]
-        st = tracker.state
         heard = np.empty(_N, dtype=np.int64)
         use = choices is not None
         args = [spk, m, self.pending_pos, self.attention, float(self.rules.audio_cut_dist) ** 2,
@@ -169,7 +169,25 @@ class AudioChannel:
             args[7], args[8] = np.asarray(self.rng.random(-got), dtype=np.float64), True
             got = ak.deliver_hear(*args)
         self.heard_speaker = heard
+        self._own = self._own[:2] + (heard,) + self._own[3:]
         self.delivered += got
+        return True
+
+    def _arrays_ok(self) -> bool:
+        """The arrays the kernels read and write unchecked, set from outside: coerced, or False (use the reference)."""
+        pp, att = np.asarray(self.pending_pos), np.asarray(self.attention)
+        if pp.shape != (_N, 2) or att.shape != (_N,) or np.asarray(self.heard_speaker).shape != (_N,):
+            return False
+        for name, shape, dtype in (("heard_pos", (_N, _N, 2), np.float64), ("heard_vel", (_N, _N, 2), np.float64),
+                                   ("heard_count", (_N, _N), np.int64), ("heard_from", (_N, _N), np.int64)):
+            a = getattr(self, name)
+            if not (isinstance(a, np.ndarray) and a.shape == shape and a.dtype == dtype and a.flags.c_contiguous):
+                return False  # written in place: only the reference may handle another array
+        self.pending_pos = np.ascontiguousarray(pp, dtype=np.float64)
+        self.attention = np.ascontiguousarray(att, dtype=np.int64)
+        self.heard_speaker = np.ascontiguousarray(self.heard_speaker, dtype=np.int64)
+        self._own = (self.pending_pos, self.attention, self.heard_speaker, self.heard_pos, self.heard_vel,
+                     self.heard_count, self.heard_from)
         return True
 
     def _tables(self):
