@@ -240,3 +240,27 @@ def test_heard_arrays_replaced_from_outside_leave_it_to_the_reference(monkeypatc
     assert run(check=True) is False
     fast, ref = _both(monkeypatch, run)
     assert fast == ref and fast[3] > 0
+
+
+def test_a_match_hears_the_same_on_both_paths(monkeypatch):
+    """End to end: 250 cycles of a default match, the compiled and the reference communication path.
+
+    The says change the world models, the world models the looking and the next says: any
+    difference would grow. Everything the channel holds and every tracker slot must be equal.
+    """
+    from ss2d_env.core.match import Match, MatchConfig
+
+    def run():
+        m = Match(MatchConfig(max_cycles=250), seed=3)
+        out = []
+        while not m.done:
+            m.step()
+            a = m.audio
+            out.append((a.pending, a.attention.tobytes(), a.heard_speaker.tobytes(), a.heard_pos.tobytes(),
+                        a.heard_count.tobytes(), *(x.tobytes() for x in m.tracker.state), m.field.pos.tobytes()))
+        return out, m.audio.said, m.audio.delivered
+
+    fast, ref = _both(monkeypatch, run)
+    assert fast[1:] == ref[1:] and fast[1] > 500 and fast[2] > 2000
+    bad = next((t for t, (a, b) in enumerate(zip(fast[0], ref[0], strict=True)) if a != b), None)
+    assert bad is None, f"the paths differ from cycle {bad}"
