@@ -19,6 +19,12 @@ One cycle of hearing (:meth:`AudioChannel.step`, called after the cycle's sees b
    from its players' world models; they are delivered next cycle.
 
 Arrays are indexed by object (0 ball .. 22), listeners by object index too (row 0 unused).
+
+Speed: with numba, steps 1-4 run in two compiled kernels (``core.audio_kernels``: the talk
+decodes its own says once, so the next cycle's hearing reads them without the Python decoder;
+says set from outside are decoded afresh). ``SS2D_KERNELS=numpy`` runs the numpy/Python
+reference below instead; both give the same says, draws, heard arrays and slots
+(tests/test_audio_kernels.py, tests/test_hearing_speed_golden.py).
 """
 
 from __future__ import annotations

@@ -26,6 +26,10 @@ tracker slots, ``core.tracker``):
 Both teams are decided together, vectorised over the 22 players. Frames: inputs in the global
 frame (metres, m/cycle, radians); the messages are written in the speaker's team frame (the right
 team's positions and angles rotated by 180 deg) as real agents write them.
+
+:meth:`Talk.decide` runs compiled (``core.audio_kernels.talk_decide``) when numba is there; the
+numpy reference (``Talk._decide_reference``, ``talk_priorities``, ``velocity_changed``) gives the
+same says and attention and is what ``SS2D_KERNELS=numpy`` runs.
 """
 
 from __future__ import annotations
