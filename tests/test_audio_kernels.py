@@ -264,3 +264,19 @@ def test_a_match_hears_the_same_on_both_paths(monkeypatch):
     assert fast[1:] == ref[1:] and fast[1] > 500 and fast[2] > 2000
     bad = next((t for t, (a, b) in enumerate(zip(fast[0], ref[0], strict=True)) if a != b), None)
     assert bad is None, f"the paths differ from cycle {bad}"
+
+
+def test_a_tracker_like_object_without_state_still_talks_and_hears():
+    """Any object with the Tracker's arrays and hear_many (as before the kernels) takes the reference path."""
+    rng = np.random.default_rng(8)
+    real = _tracker(_random_state(rng))
+
+    class Slots:  # the arrays the talk reads, and hear_many
+        pos, vel, body, counts, ident = real.pos, real.vel, real.body, real.counts, real.ident
+        hear_many = real.hear_many
+
+    ch = AudioChannel(P, np.random.default_rng(0))
+    truth = _truth(rng, half=10.0)
+    ch.step(Slots(), 10, True, *truth, False)
+    ch.step(Slots(), 11, True, *truth, False)
+    assert ch.said > 2 and ch.delivered > 0

@@ -129,7 +129,7 @@ class AudioChannel:
             choices = np.asarray(choices, dtype=np.int64)
         if not ak.ENABLED or not self._compiled_step(tracker, choices):
             self._hear_reference(tracker, choices)
-        if ak.ENABLED:
+        if ak.ENABLED and hasattr(tracker, "state"):
             says, att, tables = self.talk.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed,
                                                         stamina, out=self._spare)
             self._spare = self._said[1] if self._said is not None else talk_tables()

@@ -111,7 +111,7 @@ class Talk:
         whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina.
         Compiled (``core.audio_kernels``) unless the kernels are off; the same says either way.
         """
-        if ak.ENABLED:
+        if ak.ENABLED and hasattr(tracker, "state"):  # a core.tracker.Tracker (else any object with its arrays)
             return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)[:2]
         return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
 
