@@ -188,8 +188,9 @@ def _helios_error(seed: int, communication: bool, cycles: int = 600) -> float:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_helios_estimator_gains_from_hearing(seed):
-    # measured (600 cycles, 8 observers, sight age 3-10): seed 0: 1.61 m with hearing vs 4.90 m
-    # without; seed 1: 1.68 m vs 4.49 m (bucketing by the observation's pos_count instead: 1.95 /
-    # 1.97 m with hearing)
+    # measured (600 cycles, 8 observers, sight age 3-10) with the helios-base neck (players look at
+    # the ball, so the players unseen for 3-10 cycles are the far ones): seed 0: 4.06 m with
+    # hearing vs 6.75 m without (0.60), seed 1: 1.78 vs 4.07 (0.44), seed 2: 3.86 vs 7.05 (0.55);
+    # with the older scanning neck 1.61 vs 4.90 and 1.68 vs 4.49
     on, off = _helios_error(seed, True), _helios_error(seed, False)
-    assert on < 0.6 * off
+    assert on < 0.7 * off

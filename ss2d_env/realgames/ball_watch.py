@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .hearing_stats import REAL_OBSERVERS
+REAL_OBSERVERS = ("l_5", "l_9", "l_10", "r_5", "r_9")  # the field-player observers of the real games
 
-__all__ = ["see_file_ball_watch", "real_ball_watch", "simulated_ball_watch", "count_ball_watch", "ball_watch_shares"]
+__all__ = ["REAL_OBSERVERS", "see_file_ball_watch", "real_ball_watch", "simulated_ball_watch", "count_ball_watch",
+           "ball_watch_shares"]
 
 
 def see_file_ball_watch(path: str | os.PathLike[str]) -> dict:

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .ball_watch import REAL_OBSERVERS, ball_watch_shares, count_ball_watch
+
 __all__ = ["BUCKETS", "FORGET", "hearing_stats", "belief_pos_counts", "simulated_pos_counts", "real_hearing_stats",
            "simulated_hearing_stats", "mean_stats", "format_hearing", "REAL_OBSERVERS", "SIM_OBSERVERS"]
 
@@ -36,7 +38,6 @@ BUCKETS = (("1-2", 1, 2), ("3-5", 3, 5), ("6-10", 6, 10), (">10", 11, 29))
 FORGET = 30  # [cycles] a player with this pos_count is dropped from the world model
 ABSENT = -1
 _UNKNOWN = -2  # before the first frame: whatever came before is not known
-REAL_OBSERVERS = ("l_5", "l_9", "l_10", "r_5", "r_9")  # the field-player observers of the real games
 SIM_OBSERVERS = (5, 9, 10, 16, 20)  # the same shirts in a simulated match (object indices)
 
 
@@ -155,8 +156,6 @@ def simulated_pos_counts(match, observers, ball_watch: dict | None = None) -> np
     ``ball_watch``: a dict to gather the observers' play_on sees that showed the ball
     (``realgames.ball_watch.count_ball_watch``).
     """
-    from .ball_watch import count_ball_watch
-
     obs = np.asarray(observers, dtype=np.int64)
     rows = np.asarray(match.tracker.rows(obs))
     out = []
@@ -181,8 +180,6 @@ def simulated_hearing_stats(*, games: int = 2, cycles: int = 3000, seed: int = 1
     from tqdm import tqdm
 
     from ss2d_env.core.match import Match, MatchConfig
-
-    from .ball_watch import ball_watch_shares
 
     if games < 1 or cycles < 1:
         raise ValueError(f"games and cycles must be >= 1, got games={games}, cycles={cycles}")
