@@ -8,6 +8,7 @@ nav:
   - Visual sensor: sensor.md
   - Tracker: tracker.md
   - Field and teams: field.md
+  - How the scripted players look: looking.md
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
   - Game logs (rcg) and real games: rcg.md

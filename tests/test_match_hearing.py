@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from estimators.base import Observation, make_estimator
+from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.io.episodes import read_episode, record_game, replay_observations, write_episode
 
@@ -194,3 +195,33 @@ def test_helios_estimator_gains_from_hearing(seed):
     # with the older scanning neck 1.61 vs 4.90 and 1.68 vs 4.49
     on, off = _helios_error(seed, True), _helios_error(seed, False)
     assert on < 0.7 * off
+
+
+def test_players_are_forgotten_at_a_kick_off_and_the_replay_forgets_too(tmp_path):
+    """librcsc clears its player lists before a kick-off: after a goal the slots restart from sight.
+
+    Seed 36 scores in its first 170 cycles (``scan`` below finds the step): at that step's
+    kick-off every player slot is emptied, so afterwards each one was seen in that step's see
+    (0), heard (1), or is empty (COUNT_MAX); the recorded game replays the same slots bit for bit.
+    """
+    cfg = MatchConfig(max_cycles=170)
+    live = Match(cfg, seed=36)
+    counts, before, after = [], None, None
+    while not live.done:
+        prev = live.tracker.counts[0].copy()
+        live.step()
+        counts.append(live.tracker.counts.copy())
+        if before is None and sum(live.referee.score):
+            before, after = prev, live.tracker.counts[0].copy()
+    assert before is not None, "seed 36 no longer scores in 170 cycles: pick another seed"
+    obs = np.arange(22)
+    assert (before[:, 1:] < COUNT_MAX).sum() > 300  # the 22 world models knew most players before the goal
+    assert (after[obs, obs + 1] == 0).all()  # each its own slot
+    others = after[:, 1:].copy()
+    others[obs, obs] = 0
+    assert np.isin(others, (0, 1, COUNT_MAX)).all()  # seen now, heard now, or forgotten
+    assert (others == COUNT_MAX).sum() > 150  # most were not in the first see after the kick-off
+    ep = record_game(cfg, 36)
+    write_episode(tmp_path / "game_00000.npz", ep)
+    rep = replay_observations(read_episode(tmp_path / "game_00000.npz"), np.arange(1, 23))
+    np.testing.assert_array_equal(rep["counts"][1:], np.array(counts))

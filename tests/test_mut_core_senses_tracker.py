@@ -339,3 +339,21 @@ def test_gate_and_known_use_pos_count_not_seen_pos_count(path, association):
     t = tracker()
     t.counts[1, 0, 4] = 3
     assert not t.known().any()
+
+
+def test_forget_players_keeps_the_ball_and_each_own_slot():
+    tr = Tracker(ServerParams(), np.array([3, 15]))
+    tr.counts[:] = 4
+    tr.ident[:] = True
+    tr.seen[:] = True
+    tr.counts[:, 0, 3] = 0  # observer 3's own slot
+    tr.counts[:, 1, 15] = 0
+    tr.forget_players()
+    assert (tr.counts[:, :, 0] == 4).all() and tr.ident[:, 0].all()  # the ball is kept
+    assert (tr.counts[:, 0, 3] == 0).all() and (tr.counts[:, 1, 15] == 0).all() and tr.ident[0, 3] and tr.ident[1, 15]
+    others = np.ones((2, 23), dtype=bool)
+    others[:, 0] = False
+    others[0, 3] = others[1, 15] = False
+    assert (tr.counts[:, others] == COUNT_MAX).all() and not tr.ident[others].any()
+    assert not tr.seen[:, 1:].any()
+    assert not tr.known()[others].any() and tr.known()[:, 0].all()

@@ -207,6 +207,7 @@ class Match:
         taker = 1 + 11 * side + 9
         f.pos[taker] = (-0.5, 0.0) if side == 0 else (0.5, 0.0)
         self.referee.restart("kick_off_" + "lr"[side], side)
+        self.tracker.forget_players()  # librcsc forgets the players before a kick-off (and after a goal)
 
     # ------------------------------------------------------------------ one cycle
     def step(self, view: np.ndarray | None = None, neck: np.ndarray | None = None,

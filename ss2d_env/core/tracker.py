@@ -362,3 +362,18 @@ class Tracker:
     def known(self) -> np.ndarray:
         """(K, 23) True where the slot has ever been filled (pos_count < COUNT_MAX)."""
         return self.counts[0] < COUNT_MAX
+
+    def forget_players(self) -> None:
+        """Forget every other player (librcsc clears its player lists before a kick-off and after a goal).
+
+        All player slots but each observer's own become never seen (every counter COUNT_MAX, no
+        identity); the ball's slot is kept.
+        """
+        st = self._state
+        own = self.counts[:, self._ar, self.observers].copy()
+        st.counts[:, :, 1:] = COUNT_MAX
+        st.counts[:, self._ar, self.observers] = own
+        keep = st.ident[self._ar, self.observers].copy()
+        st.ident[:, 1:] = False
+        st.ident[self._ar, self.observers] = keep
+        st.seen[:, 1:] = False

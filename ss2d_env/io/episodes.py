@@ -314,7 +314,11 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
         out["heard_count"] = np.zeros((n, k, 23), np.int64)
         out["heard_from"] = np.zeros((n, k, 23), np.int64)
     prev_ball_vel = np.zeros(2)
+    modes = a["play_mode"].astype(np.int64)
+    kick_offs = {i for i, name in enumerate(PLAY_MODES) if name.startswith("kick_off")}
     for t in range(n):
+        if t > 0 and modes[t] in kick_offs and modes[t] != modes[t - 1]:
+            tracker.forget_players()  # as the live match at each kick-off (Match._kick_off)
         sense_and_track(params, rng, tracker, a["saw"][t], a["pos"][t], a["vel"][t], a["body"][t], a["neck"][t],
                         a["view_width"][t].astype(np.int64), a["focus"][t, :, 0], a["focus"][t, :, 1],
                         gaussian=gaussian, landmarks=bool(meta.get("landmarks", False)),

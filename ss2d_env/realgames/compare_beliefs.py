@@ -218,6 +218,8 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             body[1:] = np.deg2rad(fr.players[:, _F["body"]])
             face = body[me] + np.deg2rad(fr.players[me - 1, _F["neck"]])
             tracker.tick()
+            if fr.play_mode == "before_kick_off" or fr.play_mode.startswith("goal_"):
+                tracker.forget_players()  # librcsc clears its players before a kick-off and after a goal
             tracker.set_self(pos, vel, body)
             saw = f in sees[name]
             if saw:
