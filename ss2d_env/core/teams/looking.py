@@ -161,7 +161,7 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
     neck = np.empty(n_p)
     weight = np.zeros(n_m)
     rel_dir = np.zeros(n_m)
-    sector_rel = np.zeros(n_s)
+    prefix = np.zeros(2 * n_s + 1)
     two_sigma2 = 2.0 * SCAN_SIGMA * SCAN_SIGMA
     for i in range(n_p):
         body = _wrap1(body_next_deg[i])
@@ -202,16 +202,25 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
             continue
         best_s, best_sc = -1.0, lo
         first_s, last_s = 0.0, 0.0
-        for k in range(n_s):
-            sector_rel[k] = _wrap1(sector_centres[k] - body)
+        # prefix sums over the sectors, twice round: a cone's sum is one difference. Sector k
+        # (centre -180 + width * (k + 0.5)) is inside a cone centred at a when its centre is
+        # less than half from a: k from floor((a - half + 180) / width - 0.5) + 1 to
+        # ceil((a + half + 180) / width - 0.5) - 1 (the direct comparison in best_neck_numpy)
+        prefix[0] = 0.0
+        for k in range(2 * n_s):
+            prefix[k + 1] = prefix[k] + dir_count[i, k % n_s]
+        width = 360.0 / n_s
         for c in range(n_c):
             if not ball_seen[i] and 0 < c < n_c - 1:
                 continue  # turning to the ball: only the window's ends are compared
             cand = lo + (hi - lo) * steps[c]
-            acc = 0.0
-            for k in range(n_s):
-                if abs(_wrap1(sector_rel[k] - cand)) < half:
-                    acc += dir_count[i, k]
+            a = _wrap1(body + cand)
+            k_lo = int(np.floor((a - half + 180.0) / width - 0.5)) + 1
+            k_hi = int(np.ceil((a + half + 180.0) / width - 0.5)) - 1
+            shift = (k_lo // n_s) * n_s
+            k_lo -= shift
+            k_hi -= shift
+            acc = prefix[k_hi + 1] - prefix[k_lo] if k_hi >= k_lo else 0.0
             if c == 0:
                 first_s = acc
             last_s = acc

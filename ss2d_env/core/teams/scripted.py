@@ -17,8 +17,10 @@ import numpy as np
 from ..commands import CATCH, DASH, KICK, TACKLE, TURN, catch_reach, kick_power_for
 from ..fastmath import clip
 from ..fastmath import wrap_angle as _wrap
+from ..kernels import AVAILABLE
 from ..params import ServerParams
 from ..sensor import half_cone_rad
+from .decide_kernel import decide_core
 from .looking import neck_targets
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
@@ -182,6 +184,16 @@ class TeamPair:
         self.view_far = np.repeat([x.view_wide_beyond for x in st], 11)
         self._scan_sign = np.ones(22)
         self._not_goalie = np.arange(11)[None, :] != 0
+        # the same per-side parameters, flat, for the compiled kernel
+        self._follow_x = self.follow_x[:, 0].copy()
+        self._follow_y = self.follow_y[:, 0].copy()
+        self._line_offset = self.line_offset[:, 0].copy()
+        self._n_chasers = self.n_chasers[:, 0].astype(np.int64)
+        self._dash_power = self.dash_power[:, 0].astype(np.float64)
+        self._walk_gain = self.walk_gain[:, 0].astype(np.float64)
+        self.press_from_x = self.press_from_x.astype(np.float64)
+        self._catch_reach = catch_reach(teams[0].params)
+        self._half_deg = np.rad2deg(half_cone_rad(np.arange(3), teams[0].params))  # half cone per width [deg]
         self.idle_turn_tol = 30.0  # [deg] an idle player turns to the ball when it is further off its body
         p = self.params
         self.kickable_area = np.full((2, 11), p.player_size + p.ball_size + p.kickable_margin)  # [m]
@@ -193,8 +205,9 @@ class TeamPair:
         for side, team in enumerate(self.teams):
             rows = slice(1 + 11 * side, 12 + 11 * side)
             team.set_types(types.kickable_margin[rows], types.kick_power_rate[rows], types.player_size[rows])
-        self.kickable_area = (types.player_size[1:] + p.ball_size + types.kickable_margin[1:]).reshape(2, 11)
-        self.inertia_moment = types.inertia_moment[1:].reshape(2, 11)
+        self.kickable_area = np.ascontiguousarray(
+            (types.player_size[1:] + p.ball_size + types.kickable_margin[1:]).reshape(2, 11), dtype=np.float64)
+        self.inertia_moment = np.ascontiguousarray(types.inertia_moment[1:].reshape(2, 11), dtype=np.float64)
 
     def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
         """Formation targets (2, 11, 2) shifted with the ball (own frames)."""
@@ -225,8 +238,45 @@ class TeamPair:
         """Commands (kind, power, direction), each (2, 11), protocol units.
 
         ``restart_side``: the side taking a set play (None in play_on); ``taker``: its player;
-        ``taker_may_kick``: False while the set play's waiting time runs.
+        ``taker_may_kick``: False while the set play's waiting time runs. The vectorised part
+        runs in one compiled kernel (``teams.decide_kernel``; :meth:`decide_numpy` is its
+        reference, and the path when numba is off); the kicks and catches of the players who
+        may kick follow in Python.
         """
+        if not AVAILABLE:
+            return self.decide_numpy(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, rng,
+                                     restart_side=restart_side, taker=taker, taker_may_kick=taker_may_kick)
+        p, f64, c = self.params, np.float64, np.ascontiguousarray
+        kind, power, direction, can = decide_core(
+            c(ball_pos, f64), c(ball_vel, f64), c(mates_pos, f64), c(mates_vel, f64), c(mates_body, f64),
+            c(opp_pos, f64), self.home, self._follow_x, self._follow_y, self._line_offset, self._n_chasers,
+            self.press_from_x, self._dash_power, self._walk_gain, self.kickable_area, self.inertia_moment,
+            float(self.idle_turn_tol), -1 if restart_side is None else int(restart_side),
+            -1 if taker is None else int(taker), bool(taker_may_kick), self._catch_reach,
+            p.player_size + p.ball_size + p.kickable_margin, p.tackle_dist, p.tackle_width, p.foul_exponent)
+        if can.any():
+            self._kicks(kind, power, direction, can, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
+                        rng, restart_side)
+        return kind, power, direction
+
+    def _kicks(self, kind, power, direction, can, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
+               rng, restart_side) -> None:
+        """The catch or kick of each player in ``can`` (in place; object order, drawing from ``rng``)."""
+        for side, i in zip(*np.nonzero(can)):
+            view = TeamView(ball_pos[side], ball_vel[side], mates_pos[side], mates_vel[side],
+                            mates_body[side], opp_pos[side])
+            if i == 0 and restart_side is None and ball_pos[side, 0] < -36.0 and abs(ball_pos[side, 1]) < 20.0:
+                rel = ball_pos[side] - mates_pos[side, i]
+                kind[side, i], power[side, i] = CATCH, 0.0
+                direction[side, i] = np.rad2deg(_wrap(np.arctan2(rel[1], rel[0]) - mates_body[side, i]))
+                continue
+            kind[side, i] = KICK
+            power[side, i], direction[side, i] = self.teams[side].kick_command(int(i), view, rng)
+
+    def decide_numpy(self, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
+                     rng: np.random.Generator, *, restart_side: int | None = None, taker=None,
+                     taker_may_kick: bool = True):
+        """:meth:`decide` in numpy (the reference of the compiled kernel)."""
         p = self.params
         kind = np.full((2, 11), DASH, dtype=np.int8)
         target = self.targets(ball_pos, opp_pos, ball_vel)
@@ -275,16 +325,8 @@ class TeamPair:
             can[restart_side] = False
             reach = self.kickable_area[restart_side, taker]
             can[restart_side, taker] = taker_may_kick and dball[restart_side, taker] <= reach
-        for side, i in zip(*np.nonzero(can)):
-            view = TeamView(ball_pos[side], ball_vel[side], mates_pos[side], mates_vel[side],
-                            mates_body[side], opp_pos[side])
-            if i == 0 and restart_side is None and ball_pos[side, 0] < -36.0 and abs(ball_pos[side, 1]) < 20.0:
-                kind[side, i], power[side, i] = CATCH, 0.0
-                direction[side, i] = np.rad2deg(_wrap(np.arctan2(rel_ball[side, i, 1], rel_ball[side, i, 0])
-                                                      - mates_body[side, i]))
-                continue
-            kind[side, i] = KICK
-            power[side, i], direction[side, i] = self.teams[side].kick_command(int(i), view, rng)
+        self._kicks(kind, power, direction, can, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
+                    rng, restart_side)
         return kind, power, direction
 
     def _tackles(self, kind, power, direction, can, ball_pos, mates_pos, mates_body, opp_pos, dball) -> None:
@@ -333,13 +375,15 @@ class TeamPair:
         the body's +-90 deg range.
         """
         req = np.where(ball_dist > self.view_far, 2, np.where(ball_dist > self.view_near, 1, 0)).astype(np.int8)
-        half = np.rad2deg(half_cone_rad(width, self.params))  # [deg]
+        if look is not None:
+            p = self.params
+            # the width requested now is the next see's
+            target = neck_targets(half_width_deg=self._half_deg[req], neck_min=p.minneckang, neck_max=p.maxneckang,
+                                  **look)
+            return req, clip(target - neck_deg, -180.0, 180.0)
+        half = self._half_deg[np.asarray(width, dtype=np.int64)]  # [deg]
         amp = clip(90.0 - half * 0.5, 30.0, 75.0)
         self._scan_sign = np.where(see_now, -self._scan_sign, self._scan_sign)
         target = self._scan_sign * amp
         target = np.where(ball_dist < 10.0, target * 0.5, target)  # keep the ball near when close
-        if look is not None:
-            p = self.params
-            next_half = np.rad2deg(half_cone_rad(req, p))  # the width requested now is the next see's
-            target = neck_targets(half_width_deg=next_half, neck_min=p.minneckang, neck_max=p.maxneckang, **look)
         return req, clip(target - neck_deg, -180.0, 180.0)
