@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .audio import AudioChannel, ball_velocity_changed
+from .command_kernels import dash_effect_all
 from .commands import (
     CATCH,
     DASH,
@@ -30,6 +31,7 @@ from .constants import COUNT_MAX
 from .fastmath import clip
 from .fastmath import wrap_angle as _wrap
 from .field import BALL, N_OBJECTS, Field
+from .kernels import AVAILABLE as KERNELS
 from .localization import localize_batch
 from .params import ServerParams, coerce_config, register_config_type
 from .player_types import TYPE_ASSIGNMENTS, PlayerParams, TypeArrays, assign_player_types, generate_player_types
@@ -327,8 +329,15 @@ class Match:
         dash = kind == DASH
         if dash.any():
             # computed for everyone, kept for the dashers: cheaper than indexing the subsets
-            a, cost = dash_effect(p, f.body, power, direction, en.effort, dash_power_rate=t.dash_power_rate,
-                                  stamina=en.stamina, extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE)
+            if KERNELS:
+                a, cost = dash_effect_all(
+                    f.body, power, direction, en.effort, t.dash_power_rate, en.stamina, t.extra_stamina,
+                    np.ascontiguousarray(f.pos[:, 1]), _SIDE, p.min_dash_power, p.max_dash_power, p.min_dash_angle,
+                    p.max_dash_angle, p.dash_angle_step, p.back_dash_rate, p.side_dash_rate,
+                    p.slowness_on_top_for_left_team, p.slowness_on_top_for_right_team, p.player_accel_max)
+            else:
+                a, cost = dash_effect(p, f.body, power, direction, en.effort, dash_power_rate=t.dash_power_rate,
+                                      stamina=en.stamina, extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE)
             accel = np.where(dash[:, None], a, 0.0)
             en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
         neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
