@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import gzip
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -25,6 +26,8 @@ from ss2d_env.realgames.hearing_stats import (
     real_hearing_stats,
     simulated_hearing_stats,
 )
+
+from .test_ball_watch import ScriptedMatch
 
 GAME0 = Path(__file__).resolve().parents[2] / "shared" / "data" / "helios_games" / "game0"
 
@@ -212,3 +215,143 @@ def test_cli_hearing_commands(tmp_path):
     assert "| real (g) |" in out and "simulated, shirts l5 l9 l10 r5 r9 / real (g)" in out
     bad = subprocess.run(run + ["rcg", "hearing-stats", str(tmp_path / "missing")], capture_output=True, text=True)
     assert bad.returncode != 0 and "belief_" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_the_buckets_edges():
+    # seen at 0, then aged 1..29: rows 1-2: 2, 3-5: 3, 6-10: 5, >10: 11..29 = 19, none heard
+    st = hearing_stats(_col(*range(30)))
+    assert st["rows"] == {"1-2": 2, "3-5": 3, "6-10": 5, ">10": 19}
+    assert st["share"] == {"1-2": 0.0, "3-5": 0.0, "6-10": 0.0, ">10": 0.0}
+    # heard at 1 after an absence, aged to 29, dropped at 30: the same rows, all heard, one update
+    st = hearing_stats(_col(-1, *range(1, 31)))
+    assert st["rows"] == {"1-2": 2, "3-5": 3, "6-10": 5, ">10": 19} and st["updates"] == 1
+    assert st["share"] == {"1-2": 1.0, "3-5": 1.0, "6-10": 1.0, ">10": 1.0}
+
+
+def test_a_player_back_after_being_dropped_has_an_unknown_origin():
+    # 30 = dropped (absent), so the 2 after it has no known origin: left out of 1-2
+    st = hearing_stats(_col(0, 29, 30, 2))
+    assert st["rows"] == {"1-2": 0, "3-5": 0, "6-10": 0, ">10": 1} and st["share"]["1-2"] is None
+    assert st["updates"] == 0
+
+
+def test_counted_is_a_mask_even_as_zeros_and_ones():
+    # frame 0 (absent) not counted; the heard 1 at frame 1 and its aged 2 are: 1 update, 2 heard rows
+    st = hearing_stats(_col(-1, 1, 2, 0), counted=[0, 1, 1, 1])
+    assert st["frames"] == 3 and st["updates"] == 1
+    assert st["rows"]["1-2"] == 2 and st["share"]["1-2"] == 1.0
+
+
+def test_no_counted_frame_gives_no_rate():
+    st = hearing_stats(_col(0, 1, 2, 1), counted=np.zeros(4, dtype=bool))
+    assert st["frames"] == 0 and st["updates"] == 0 and st["updates_per_frame"] is None
+    assert all(v is None for v in st["share"].values()) and all(n == 0 for n in st["rows"].values())
+
+
+def test_mean_stats_of_nothing_known():
+    none = {"updates_per_frame": None, "share": {"1-2": None, "3-5": None, "6-10": None, ">10": None}}
+    m = mean_stats([none, none])
+    assert m == {"updates_per_frame": None, "share": none["share"], "observers": 2}
+
+
+_REAL = {"updates_per_frame": 0.5, "share": {"1-2": 0.25, "3-5": 0.5, "6-10": 0.0, ">10": 0.4}}
+_SIM = {"updates_per_frame": 0.625, "share": {"1-2": 0.3, "3-5": 0.25, "6-10": 0.5, ">10": None}}
+_HEAD = ("|  | heard updates / frame | heard share 1-2 | heard share 3-5 | heard share 6-10 | heard share >10 |\n"
+         "|---|---|---|---|---|---|\n")
+
+
+def test_format_hearing_table_by_hand():
+    # ratios sim / real: 0.625 / 0.5 = 1.25 (exactly 25 % off: ok), 0.3 / 0.25 = 1.2 (ok),
+    # 0.25 / 0.5 = 0.5, reference 0 -> "-", value None -> "-"; the reference row gets no ratio row
+    assert format_hearing({"real": _REAL, "sim": _SIM}, "real") == _HEAD + (
+        "| real | 0.500 | 25.0 % | 50.0 % | 0.0 % | 40.0 % |\n"
+        "| sim | 0.625 | 30.0 % | 25.0 % | 50.0 % | - |\n"
+        "| sim / real | 1.25 ok | 1.20 ok | 0.50 | - | - |")
+
+
+def test_format_hearing_without_reference_and_tolerance():
+    assert format_hearing({"sim": _SIM}) == _HEAD + "| sim | 0.625 | 30.0 % | 25.0 % | 50.0 % | - |"
+    # a tighter tolerance: 1.25 and 1.2 are no longer ok
+    assert format_hearing({"real": _REAL, "sim": _SIM}, "real", tolerance=0.1).endswith(
+        "| sim / real | 1.25 | 1.20 | 0.50 | - | - |")
+    # a ratio of exactly 1 is ok
+    assert format_hearing({"a": _REAL, "b": _REAL}, "a").endswith(
+        "| b / a | 1.00 ok | 1.00 ok | 1.00 ok | - | 1.00 ok |")
+
+
+def test_belief_columns_of_a_right_observer(tmp_path):
+    # r_5's columns: r_1..r_11 but r_5 (0..9), then l_1..l_11 (10..20)
+    path = _belief(tmp_path / "belief_r_5.csv.gz", [
+        (0, 0, "t", "r", 1, 0), (0, 0, "t", "r", 6, 2), (0, 0, "o", "l", 3, 4), (0, 0, "t", "r", 5, 0)])
+    pc, counted = belief_pos_counts(path)
+    assert pc.shape == (1, 21) and list(counted) == [True]
+    assert pc[0, 0] == 0 and pc[0, 4] == 2 and pc[0, 12] == 4
+    assert (np.delete(pc[0], [0, 4, 12]) == -1).all()
+
+
+def test_belief_frames_missing_entirely_are_not_counted(tmp_path):
+    path = _belief(tmp_path / "belief_l_9.csv.gz", [(0, 0, "t", "l", 2, 0), (2, 0, "t", "l", 2, 2)])
+    pc, counted = belief_pos_counts(path)
+    assert list(counted) == [True, False, True] and list(pc[:, 1]) == [0, -1, 2]
+
+
+def test_a_belief_without_rows_in_play_is_refused(tmp_path):
+    path = _belief(tmp_path / "belief_l_9.csv.gz", [(-1, -1, "t", "l", 2, 0)])
+    with pytest.raises(ValueError, match=r"belief_l_9\.csv\.gz: no belief rows"):
+        belief_pos_counts(path)
+
+
+def test_real_hearing_stats_per_observer_and_mean(tmp_path):
+    # l_9 hears l_2 at frame 2 (1 after 1): 1 update in 3 frames, rows 1-2 seen + heard
+    _belief(tmp_path / "belief_l_9.csv.gz", [(0, 0, "t", "l", 2, 0), (1, 0, "t", "l", 2, 1), (2, 0, "t", "l", 2, 1)])
+    # r_5 sees l_3 and lets it age: no update, rows 1-2 both seen
+    _belief(tmp_path / "belief_r_5.csv.gz", [(0, 0, "o", "l", 3, 0), (1, 0, "o", "l", 3, 1), (2, 0, "o", "l", 3, 2)])
+    res = real_hearing_stats(tmp_path)
+    assert list(res["observers"]) == ["l_9", "r_5"]
+    l9, r5 = res["observers"]["l_9"], res["observers"]["r_5"]
+    assert l9["updates"] == 1 and l9["updates_per_frame"] == pytest.approx(1 / 3) and l9["share"]["1-2"] == 0.5
+    assert r5["updates"] == 0 and r5["rows"]["1-2"] == 2 and r5["share"]["1-2"] == 0.0
+    assert res["mean"]["observers"] == 2 and res["mean"]["updates_per_frame"] == pytest.approx(1 / 6)
+    assert res["mean"]["share"]["1-2"] == pytest.approx(0.25)
+    assert list(real_hearing_stats(tmp_path, observers=("r_5",))["observers"]) == ["r_5"]
+    with pytest.raises(FileNotFoundError, match=r"belief_\{l_5,l_9,l_10,r_5,r_9\}\.csv\.gz"):
+        real_hearing_stats(tmp_path / "empty")
+
+
+@pytest.fixture
+def scripted(monkeypatch):
+    """``core.match.Match`` replaced by the scripted four-step match of tests/test_ball_watch.py."""
+    import ss2d_env.core.match as match_module
+
+    monkeypatch.setattr(match_module, "Match", ScriptedMatch)
+    monkeypatch.setattr(ScriptedMatch, "made", [])
+    return ScriptedMatch
+
+
+def test_simulated_hearing_stats_on_a_scripted_match(scripted, capsys):
+    # each observer's 21 other players count 0, 1, 2, 1 over the 4 steps: 21 updates in 4 frames,
+    # rows 1-2: 42 seen, 21 heard; the ball's column (0, 0, 1, 0) and the observer's own (1, 1, 1, 1)
+    # are not counted. Ball watch (tests/test_ball_watch.py): 59 sees, 39 show the ball, 20 its velocity
+    res = simulated_hearing_stats(games=2, cycles=4, seed=5)
+    assert scripted.made == [(4, 5), (4, 6)]
+    assert set(res["observers"]) == {"5", "9", "10", "16", "20"}
+    for st in [*res["observers"].values(), res["mean"], res["all_field"]]:
+        assert st["updates_per_frame"] == pytest.approx(21 / 4)
+        assert st["share"]["1-2"] == pytest.approx(1 / 3) and st["share"]["3-5"] is None
+    assert res["observers"]["9"]["observers"] == 2  # one per game
+    assert res["mean"]["observers"] == 10 and res["all_field"]["observers"] == 40  # 5 and 20 per game
+    assert res["ball_watch"] == {"sees": 118, "ball": pytest.approx(39 / 59), "ball_velocity": pytest.approx(20 / 59)}
+    assert (res["games"], res["cycles"], res["seed"]) == (2, 4, 5)
+    assert capsys.readouterr().err == ""  # no progress bar unless asked
+
+
+def test_simulated_hearing_stats_edges_and_defaults(scripted, capsys, monkeypatch):
+    one = simulated_hearing_stats(games=1, cycles=1, observers=(2, 13))
+    assert one["mean"]["updates_per_frame"] == 0.0 and one["observers"]["13"]["observers"] == 1
+    assert one["ball_watch"] == {"sees": 20, "ball": 1.0, "ball_velocity": 1.0}
+    simulated_hearing_stats(progress=True)
+    assert scripted.made[1:] == [(3000, 100), (3000, 101)]  # the signature's defaults: 2 games, seeds 100, 101
+    err = capsys.readouterr().err
+    assert "simulated games" in err and re.search(r"game/s|s/game", err)
+    monkeypatch.setattr(ScriptedMatch, "MODES", ("before_kick_off",) * 4)  # no play_on: no ball watch
+    assert simulated_hearing_stats(games=1, cycles=4)["ball_watch"] is None
