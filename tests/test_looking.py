@@ -15,7 +15,17 @@ from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.core.teams import looking
 from ss2d_env.core.teams.looking import N_SECTORS, DirCounts, best_neck, best_neck_numpy
 
-BOTH = pytest.mark.parametrize("fn", [best_neck, best_neck_numpy], ids=["kernel", "numpy"])
+
+def _kernel_body(**kw):
+    """:func:`best_neck` through its compiled branch, even under ``SS2D_KERNELS=numpy`` (the kernel's Python body)."""
+    saved, looking.AVAILABLE = looking.AVAILABLE, True
+    try:
+        return best_neck(**kw)
+    finally:
+        looking.AVAILABLE = saved
+
+
+BOTH = pytest.mark.parametrize("fn", [best_neck, best_neck_numpy, _kernel_body], ids=["kernel", "numpy", "body"])
 
 
 def _case(players, *, ball_rel=0.0, ball_seen=True, half=60.0, all_known=True, opp_known=True, dir_count=None):
@@ -163,3 +173,162 @@ def test_dir_counts_compiled_update_equals_numpy():
         a.update(face, half, saw)
         b.update_numpy(face, half, saw)
         np.testing.assert_array_equal(a.count, b.count)
+
+
+def _forced_kernels(monkeypatch):
+    """Take the compiled branches (the kernels' Python bodies under ``SS2D_KERNELS=numpy``)."""
+    monkeypatch.setattr(looking, "AVAILABLE", True)
+
+
+def test_wrap_deg_one_correction_each_way():
+    got = looking._wrap_deg(np.array([190.0, -190.0, 180.0, -180.0, 539.0, -539.0, 0.0]))
+    np.testing.assert_allclose(got, [-170.0, 170.0, 180.0, -180.0, 179.0, -179.0, 0.0])
+
+
+def test_window_of_the_candidates():
+    # turning to the ball at 20 (half 60): 20 -/+ (60 - 10); at 170: [120, 220] clipped to [90, 90];
+    # half 5: no margin left (max(0, 5 - 10) = 0), the ball itself; scanning: the whole neck range
+    lo, hi = looking._window(np.array([20.0, 170.0, 30.0, 20.0]), np.array([60.0, 60.0, 5.0, 60.0]),
+                             np.array([False, False, False, True]), -90.0, 90.0)
+    np.testing.assert_allclose(lo, [-30.0, 90.0, 30.0, -90.0])
+    np.testing.assert_allclose(hi, [70.0, 90.0, 30.0, 90.0])
+
+
+@BOTH
+def test_the_cone_is_narrowed_by_five_degrees(fn):
+    # half 60: a player counts within 55 deg of the candidate. At 144.5 deg the last candidate (90)
+    # holds it (54.5); at 145.5 none does (55.5): nothing scored, the scan falls back to the sectors
+    # (all 0: the first candidate, -90)
+    assert fn(**_case([(144.5, 10.0, 0)]))[0] == pytest.approx(90.0)
+    assert fn(**_case([(145.5, 10.0, 0)]))[0] == pytest.approx(-90.0)
+
+
+@BOTH
+def test_the_buffer_counts_at_most_ninety_degrees(fn):
+    # half 120 (wider than any real cone): a lone player at 0 is 120 - |c| from the edges, capped at
+    # 90 for |c| <= 30: those candidates tie at 1 + 90 / 90 and the first (-30) wins
+    assert fn(**_case([(0.0, 10.0, 0)], half=120.0))[0] == pytest.approx(-30.0)
+
+
+@BOTH
+def test_ties_between_players_keep_the_first_candidate(fn):
+    # two equal players at +-100 deg: the cones at -90 and +90 score the same; -90 comes first
+    assert fn(**_case([(100.0, 10.0, 2), (-100.0, 10.0, 2)]))[0] == pytest.approx(-90.0)
+
+
+@BOTH
+def test_a_narrow_cone_turns_to_the_ball_itself(fn):
+    # half 5: no room inside the 10 deg margin; the window is the ball's direction (30)
+    assert fn(**_case([(30.0, 10.0, 3)], ball_rel=30.0, ball_seen=False, half=5.0))[0] == pytest.approx(30.0)
+
+
+def _arrays(count_max=1000):
+    """Match arrays worked by hand (see test_look_inputs_by_hand); everything unknown but what is set."""
+    pos, vel = np.zeros((23, 2)), np.zeros((23, 2))
+    body = np.zeros(23)
+    pos[0], vel[0] = (10.0, 5.0), (0.0, 5.0)  # the true ball next cycle: (10, 10)
+    vel[1] = (3.0, 4.0)  # player 1: speed 5, next at (3, 4)
+    body[2] = np.pi / 2  # player 2 faces 90 deg
+    turn = np.zeros(22)
+    turn[0] = 60.0
+    inertia = np.full(22, 1.0)
+    tr_pos, tr_vel = np.zeros((22, 23, 2)), np.zeros((22, 23, 2))
+    tr_pos[0, 0], tr_vel[0, 0] = (13.0, 4.0), (0.0, 10.0)  # player 1 believes the ball at (13, 14) next
+    tr_pos[1, 0] = (-10.0, 0.0)  # player 2's stale belief, never seen (count_max): not used
+    pc = np.full((22, 23), count_max)
+    pc[0, 0], pc[1, 0], pc[2, 0], pc[3, 0] = 5, count_max, 0, 1
+    pc[0, 2:] = 29
+    pc[0, 13] = 30  # forgotten: player 1 knows 20 others, 10 opponents
+    pc[1, 1], pc[1, 3:] = 3, 0  # player 2 knows all 21 others, the 11 opponents among them
+    pc[11, 1:12] = 10  # player 12 (right) knows the 11 left players only
+    return dict(pos=pos, vel=vel, body_rad=body, turn_moment=turn, inertia_moment=inertia, tr_pos=tr_pos,
+                tr_vel=tr_vel, tr_pos_count=pc, tr_seen_count=pc + 1, dir_count=np.zeros((22, N_SECTORS)),
+                count_max=count_max)
+
+
+def test_look_inputs_by_hand():
+    look = looking.look_inputs(**_arrays())
+    # player 1: next at (0, 0) + (3, 4); body 0 + 60 / (1 + 1 * 5) = 10 deg; the ball from its world
+    # model, (13, 4) + (0, 10) = (13, 14): (10, 10) from it = 45 deg, 35 from the body
+    np.testing.assert_allclose(look["players_next"][0], [3.0, 4.0])
+    np.testing.assert_allclose(look["body_next_deg"][:3], [10.0, 90.0, 0.0])
+    np.testing.assert_allclose(look["known_next"][0, 0], [13.0, 14.0])
+    # player 2 never saw the ball: the true one, (10, 10) from (0, 0) = 45 deg, -45 from its body (90)
+    np.testing.assert_allclose(look["ball_rel_deg"][:2], [35.0, -45.0])
+    assert list(look["ball_seen"][:4]) == [False, False, True, False]  # pos_count 5, never, 0, 1
+    known = look["known"]
+    assert not known[:, 0].any() and not known[np.arange(22), np.arange(1, 23)].any()
+    assert known[0, 12] and not known[0, 13] and known[0].sum() == 20  # 30 = forgotten
+    assert known[1].sum() == 21 and known[11].sum() == 11
+    assert list(look["all_known"][[0, 1, 11]]) == [False, True, False]  # 21 needed
+    assert list(look["opp_known"][[0, 1, 2, 11]]) == [False, True, False, True]  # 11 of the other team
+    assert not look["all_known"][2:11].any() and not look["opp_known"][12:].any()
+    np.testing.assert_array_equal(look["self_pos"], _arrays()["pos"][1:])
+
+
+def _neck_range_arrays():
+    """Nothing known, the ball unseen at 80 deg from every player at the origin; player 2 faces -110."""
+    a = _arrays()
+    a["pos"][:] = 0.0
+    a["vel"][:] = 0.0
+    a["pos"][0] = (10.0 * np.cos(np.deg2rad(80.0)), 10.0 * np.sin(np.deg2rad(80.0)))
+    a["body_rad"][:] = 0.0
+    a["body_rad"][2] = np.deg2rad(-110.0)
+    a["turn_moment"][:] = 0.0
+    a["tr_pos_count"][:] = a["count_max"]
+    return a
+
+
+@pytest.mark.parametrize("forced", [False, True], ids=["dispatch", "kernel body"])
+def test_neck_targets_keep_the_neck_range(forced, monkeypatch):
+    # turning to the ball, half 60, range [-60, 60]: ball at 80 -> window [30, 130] clipped to [30, 60],
+    # the sectors all 0 -> the window's far end, 60; ball at 80 - (-110) = 190 = -170 -> [-220, -120]
+    # clipped to [-60, -60]
+    if forced:
+        _forced_kernels(monkeypatch)
+    neck = looking.neck_targets(half_width_deg=np.full(22, 60.0), neck_min=-60.0, neck_max=60.0,
+                                **_neck_range_arrays())
+    want = np.full(22, 60.0)
+    want[1] = -60.0
+    np.testing.assert_allclose(neck, want)
+
+
+def test_neck_targets_kernel_body_equals_the_numpy_path(monkeypatch):
+    rng = np.random.default_rng(12)
+    for _ in range(3):
+        pc = rng.integers(0, 40, (22, 23))
+        pc[rng.random(22) < 0.5, 0] = 0
+        arrays = dict(pos=rng.uniform(-50, 50, (23, 2)), vel=rng.uniform(-1, 1, (23, 2)),
+                      body_rad=rng.uniform(-np.pi, np.pi, 23), turn_moment=rng.uniform(-180, 180, 22),
+                      inertia_moment=rng.uniform(4, 6, 22), tr_pos=rng.uniform(-50, 50, (22, 23, 2)),
+                      tr_vel=rng.uniform(-1, 1, (22, 23, 2)), tr_pos_count=pc, tr_seen_count=pc,
+                      dir_count=rng.integers(0, 11, (22, N_SECTORS)).astype(float), count_max=1000)
+        half = rng.choice([30.0, 60.0, 90.0], 22)
+        want = best_neck_numpy(half_width_deg=half, **looking.look_inputs(**arrays))
+        _forced_kernels(monkeypatch)
+        got = looking.neck_targets(half_width_deg=half, **arrays)
+        monkeypatch.undo()
+        np.testing.assert_allclose(got, want)
+
+
+@pytest.mark.parametrize("forced", [False, True], ids=["dispatch", "kernel body"])
+def test_dir_counts_off_centre_and_at_the_edge(forced, monkeypatch):
+    if forced:
+        _forced_kernels(monkeypatch)
+    dc = DirCounts()
+    assert dc.count.shape == (22, N_SECTORS)
+    face = np.zeros(22)
+    face[0], face[1] = 90.0, 450.0  # 450 = 90
+    half = np.full(22, 30.0)
+    half[2] = 27.5  # the sectors centred at +-27.5 are on the edge: not inside
+    saw = np.zeros(22, dtype=int)
+    saw[:3] = 1  # 0/1 works as the bool
+    dc.update(face, half, saw)
+    centres = -180.0 + 5.0 * (np.arange(N_SECTORS) + 0.5)
+    around_90 = np.abs(centres - 90.0) < 30.0  # 62.5 .. 117.5
+    assert around_90.sum() == 12
+    for i in (0, 1):
+        assert (dc.count[i, around_90] == 0).all() and (dc.count[i, ~around_90] == looking.SECTOR_CAP).all()
+    inside = np.abs(centres) < 27.5  # -22.5 .. 22.5
+    assert inside.sum() == 10 and (dc.count[2, inside] == 0).all() and (dc.count[2, ~inside] == 10).all()
+    assert (dc.count[3:] == looking.SECTOR_CAP).all()  # no see
