@@ -181,8 +181,8 @@ def _forced_kernels(monkeypatch):
 
 
 def test_wrap_deg_one_correction_each_way():
-    got = looking._wrap_deg(np.array([190.0, -190.0, 180.0, -180.0, 539.0, -539.0, 0.0]))
-    np.testing.assert_allclose(got, [-170.0, 170.0, 180.0, -180.0, 179.0, -179.0, 0.0])
+    got = looking._wrap_deg(np.array([190.0, -190.0, 180.0, -180.0, 539.0, -539.0, 0.0, 180.5, -180.5]))
+    np.testing.assert_allclose(got, [-170.0, 170.0, 180.0, -180.0, 179.0, -179.0, 0.0, -179.5, 179.5])
 
 
 def test_window_of_the_candidates():
@@ -332,3 +332,17 @@ def test_dir_counts_off_centre_and_at_the_edge(forced, monkeypatch):
     inside = np.abs(centres) < 27.5  # -22.5 .. 22.5
     assert inside.sum() == 10 and (dc.count[2, inside] == 0).all() and (dc.count[2, ~inside] == 10).all()
     assert (dc.count[3:] == looking.SECTOR_CAP).all()  # no see
+
+
+@BOTH
+@pytest.mark.parametrize(("counts", "dists", "want"), [((1, 2), (10.0, 26.0), -60.0), ((2, 3), (10.0, 25.0), 60.0)])
+@pytest.mark.parametrize(("at", "body"), [((0.0, 0.0), 0.0), ((20.0, 10.0), 30.0)])
+def test_the_value_of_a_player(fn, counts, dists, want, at, body):
+    # A at +60 deg, B at -60 (relative to the next body), each alone in its cone (the same rate):
+    # (count + 1)^2 * exp(-d^2 / 800): A 4 * 0.8825 = 3.53 < B 9 * 0.4296 = 3.87 -> B (-60);
+    # A 9 * 0.8825 = 7.94 > B 16 * 0.4578 = 7.32 -> A (+60). The same seen from (20, 10) facing 30 deg.
+    a = _case([(60.0 + body, dists[0], counts[0]), (-60.0 + body, dists[1], counts[1])])
+    shift = np.array(at)
+    a.update(players_next=a["players_next"] + shift, self_pos=a["self_pos"] + shift,
+             known_next=a["known_next"] + shift, known_pos=a["known_pos"] + shift, body_next_deg=np.array([body]))
+    assert fn(**a)[0] == pytest.approx(want)
