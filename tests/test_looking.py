@@ -346,3 +346,11 @@ def test_the_value_of_a_player(fn, counts, dists, want, at, body):
     a.update(players_next=a["players_next"] + shift, self_pos=a["self_pos"] + shift,
              known_next=a["known_next"] + shift, known_pos=a["known_pos"] + shift, body_next_deg=np.array([body]))
     assert fn(**a)[0] == pytest.approx(want)
+
+
+@BOTH
+def test_players_the_world_model_does_not_know_have_no_value(fn):
+    # a known player at +40 (value 0.88) and an unknown one at -60: the cone centres on +40
+    a = _case([(40.0, 10.0, 0), (-60.0, 10.0, 9)])
+    a["known"] = np.array([[True, False]])
+    assert fn(**a)[0] == pytest.approx(40.0)
