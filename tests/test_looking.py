@@ -8,6 +8,8 @@ smallest angle to the cone's edges); the first best candidate wins.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -354,3 +356,21 @@ def test_players_the_world_model_does_not_know_have_no_value(fn):
     a = _case([(40.0, 10.0, 0), (-60.0, 10.0, 9)])
     a["known"] = np.array([[True, False]])
     assert fn(**a)[0] == pytest.approx(40.0)
+
+
+def _pair_with_ratio(k):
+    """Players at +40 deg (10 m) and -40 deg, the second's value k times the first's (same count, farther)."""
+    far = math.sqrt(10.0 ** 2 + 800.0 * math.log(1.0 / k))  # exp(-d^2 / 800) ratio k against 10 m
+    return [(40.0, 10.0, 0), (-40.0, far, 0)]
+
+
+@BOTH
+@pytest.mark.parametrize(("k", "want"), [(1.0, 0.0), (0.362, 40.0), (0.3, 40.0), (0.365, 0.0)])
+def test_the_buffer_rate_decides_between_two_cones(fn, k, want):
+    """Normal cone (half 60): at c = 0 both count (buffer 60 - 40 = 20), at c = 40 only the first (buffer 60).
+
+    Value at 0: (1 + k)(1 + 20/90); at 40: 1 + 60/90. The first wins when 1 + k < 150/110, i.e.
+    k < 0.3636: k = 0.362 picks 40 (a rate of 1 + b/91 would flip it), k = 0.3 picks 40 (2 + b/90
+    would pick 0), k = 1 picks 0 (1 + 90 b would pick 40), k = 0.365 picks 0.
+    """
+    assert fn(**_case(_pair_with_ratio(k)))[0] == pytest.approx(want, abs=1e-9)
