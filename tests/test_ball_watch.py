@@ -161,3 +161,17 @@ def test_stopped_rows_are_skipped_not_the_end(tmp_path):
 def test_missing_see_files_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"see_\{l_5,l_9,l_10,r_5,r_9\}\.csv\.gz"):
         real_ball_watch(tmp_path)
+
+
+def test_a_cut_short_or_foreign_see_file_is_one_clear_error(tmp_path):
+    whole = gzip.compress(b"frame,cycle,stopped,obj,dist,dist_chg\n"
+                          + b"".join(b"%d,%d,0,ball,10.0,0.1\n" % (f, f) for f in range(3000)))
+    cut = tmp_path / "see_l_9.csv.gz"
+    cut.write_bytes(whole[: len(whole) // 2])
+    with pytest.raises(ValueError, match=r"see_l_9.csv.gz: unreadable see file"):
+        see_file_ball_watch(cut)
+    cut.write_bytes(b"\x1f\x8bnot really")
+    with pytest.raises(ValueError, match="unreadable see file"):
+        see_file_ball_watch(cut)
+    with pytest.raises(FileNotFoundError):
+        see_file_ball_watch(tmp_path / "see_r_9.csv.gz")

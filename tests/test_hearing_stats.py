@@ -355,3 +355,17 @@ def test_simulated_hearing_stats_edges_and_defaults(scripted, capsys, monkeypatc
     assert "simulated games" in err and re.search(r"game/s|s/game", err)
     monkeypatch.setattr(ScriptedMatch, "MODES", ("before_kick_off",) * 4)  # no play_on: no ball watch
     assert simulated_hearing_stats(games=1, cycles=4)["ball_watch"] is None
+
+
+def test_a_cut_short_or_foreign_belief_file_is_one_clear_error(tmp_path):
+    whole = gzip.compress(b"frame,cycle,stopped,obs_side,obs_unum,kind,target_side,target_unum,pos_count\n"
+                          + b"".join(b"%d,%d,0,l,9,t,l,2,0\n" % (f, f) for f in range(3000)))
+    cut = tmp_path / "belief_l_9.csv.gz"
+    cut.write_bytes(whole[: len(whole) // 2])
+    with pytest.raises(ValueError, match=r"belief_l_9.csv.gz: unreadable belief file"):
+        belief_pos_counts(cut)
+    cut.write_bytes(b"not gzip at all")
+    with pytest.raises(ValueError, match="unreadable belief file"):
+        belief_pos_counts(cut)
+    with pytest.raises(FileNotFoundError):
+        belief_pos_counts(tmp_path / "belief_l_5.csv.gz")

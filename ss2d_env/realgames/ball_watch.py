@@ -26,19 +26,24 @@ __all__ = ["REAL_OBSERVERS", "see_file_ball_watch", "real_ball_watch", "simulate
 def see_file_ball_watch(path: str | os.PathLike[str]) -> dict:
     """``{"sees", "ball", "ball_velocity"}`` of a real see file: its sees, the shares showing the ball (velocity)."""
     sees, ball, vel = set(), set(), set()
-    with gzip.open(path, "rt", newline="") as fh:
-        for line, r in enumerate(csv.DictReader(fh), start=2):
-            try:
-                if r["stopped"] != "0":
-                    continue
-                cycle = int(r["cycle"])
-                sees.add(cycle)
-                if r["obj"] == "ball":
-                    ball.add(cycle)
-                    if r["dist_chg"] != "":
-                        vel.add(cycle)
-            except (KeyError, ValueError, TypeError) as exc:
-                raise ValueError(f"{path}:{line}: bad see row ({exc})") from None
+    try:
+        with gzip.open(path, "rt", newline="") as fh:
+            for line, r in enumerate(csv.DictReader(fh), start=2):
+                try:
+                    if r["stopped"] != "0":
+                        continue
+                    cycle = int(r["cycle"])
+                    sees.add(cycle)
+                    if r["obj"] == "ball":
+                        ball.add(cycle)
+                        if r["dist_chg"] != "":
+                            vel.add(cycle)
+                except (KeyError, ValueError, TypeError) as exc:
+                    raise ValueError(f"{path}:{line}: bad see row ({exc})") from None
+    except FileNotFoundError:
+        raise
+    except (EOFError, OSError, UnicodeDecodeError, csv.Error) as exc:  # cut short, not gzip, not text
+        raise ValueError(f"{path}: unreadable see file ({exc})") from None
     if not sees:
         raise ValueError(f"{path}: no see rows in play")
     return {"sees": len(sees), "ball": len(ball) / len(sees), "ball_velocity": len(vel) / len(sees)}

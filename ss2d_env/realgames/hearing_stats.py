@@ -101,21 +101,26 @@ def belief_pos_counts(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndar
     col = {k: j for j, k in enumerate(cols)}
     rows: dict[int, list] = {}
     stopped: dict[int, bool] = {}
-    with gzip.open(path, "rt", newline="") as fh:
-        reader = csv.DictReader(fh)
-        for line, r in enumerate(reader, start=2):
-            try:
-                frame = int(r["frame"])
-                if frame < 0:
-                    continue
-                stopped[frame] = r["stopped"] != "0"
-                if r["kind"] not in ("t", "o"):
-                    continue
-                key = (r["target_side"], int(r["target_unum"]))
-                if key in col:
-                    rows.setdefault(frame, []).append((col[key], int(r["pos_count"])))
-            except (KeyError, ValueError, TypeError) as exc:
-                raise ValueError(f"{path}:{line}: bad belief row ({exc})") from None
+    try:
+        with gzip.open(path, "rt", newline="") as fh:
+            reader = csv.DictReader(fh)
+            for line, r in enumerate(reader, start=2):
+                try:
+                    frame = int(r["frame"])
+                    if frame < 0:
+                        continue
+                    stopped[frame] = r["stopped"] != "0"
+                    if r["kind"] not in ("t", "o"):
+                        continue
+                    key = (r["target_side"], int(r["target_unum"]))
+                    if key in col:
+                        rows.setdefault(frame, []).append((col[key], int(r["pos_count"])))
+                except (KeyError, ValueError, TypeError) as exc:
+                    raise ValueError(f"{path}:{line}: bad belief row ({exc})") from None
+    except FileNotFoundError:
+        raise
+    except (EOFError, OSError, UnicodeDecodeError, csv.Error) as exc:  # cut short, not gzip, not text
+        raise ValueError(f"{path}: unreadable belief file ({exc})") from None
     if not stopped:
         raise ValueError(f"{path}: no belief rows")
     n = max(stopped) + 1
