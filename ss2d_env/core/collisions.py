@@ -133,6 +133,9 @@ except ImportError:  # pragma: no cover - numba absent
     _resolve_compiled = None
     COMPILED = False
 
+# what other kernels call (``field_kernels.move_finish``): the compiled twin, or the Python one
+_resolve_kernel = _resolve_compiled if _resolve_compiled is not None else resolve_python
+
 
 def resolve(pos, size, play_on, catcher, collided, ball_collided, player_collided):
     """:func:`resolve_python`, compiled when numba is installed (same arithmetic, same results)."""

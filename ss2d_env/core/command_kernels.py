@@ -15,7 +15,10 @@ import numpy as np
 
 from .kernels import njit
 
-__all__ = ["dash_effect_all"]
+__all__ = ["dash_effect_all", "body_commands"]
+
+_DEG2RAD = np.pi / 180.0  # numpy deg2rad / rad2deg multiply by these
+_RAD2DEG = 180.0 / np.pi
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -51,3 +54,60 @@ def dash_effect_all(body, power, dir_deg, effort, dash_power_rate, stamina, extr
         accel[i, 0] = mag * np.cos(ang)
         accel[i, 1] = mag * np.sin(ang)
     return accel, cost
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def body_commands(kind, power, dir_deg, neck_moment, tackle_left, pos, vel, body, neck, turn_noise, inertia_moment,
+                  effort, dash_power_rate, stamina, extra_stamina, side, turn_rules, dash_rules):  # pragma: no cover
+    """One cycle's turn, dash and turn_neck for the N objects, as ``Match._execute`` does them in numpy.
+
+    ``kind`` (N,) the commands (``commands.NONE``/DASH/TURN/...); an object with ``tackle_left``
+    > 0 gets none (the tackle lockout). A turn of ``power`` [deg] (clipped to the moment range)
+    turns ``body`` [rad] in place by ``moment * (1 + noise) / (1 + inertia_moment * |vel|)``,
+    ``turn_noise`` holding one pre-drawn U(-player_rand, player_rand) per turner in object order.
+    A dash is :func:`dash_effect_all`'s. ``turn_rules`` = (minmoment, maxmoment, minneckmoment,
+    maxneckmoment, minneckang, maxneckang) [deg]; ``dash_rules`` = the 10 scalars of
+    :func:`dash_effect_all` after ``side``.
+
+    Returns (the commands after the lockout (N,), pushes (N, 2) [m/cycle^2], the new neck (N,)
+    [rad, relative to the body; the ball's 0], the stamina after the dashes (N,), the player-ball
+    distances (N - 1,) [m], the indices of the kickers, catchers and tacklers in object order).
+    """
+    n = kind.shape[0]
+    minmoment, maxmoment, minneckmoment, maxneckmoment, minneckang, maxneckang = turn_rules
+    kind_now = kind.copy()
+    accel = np.zeros((n, 2))
+    new_stamina = stamina.copy()
+    new_neck = np.empty(n)
+    dball = np.empty(n - 1)
+    n_act = 0
+    for i in range(n):
+        if tackle_left[i] > 0:
+            kind_now[i] = 0
+        if kind_now[i] == 3 or kind_now[i] == 4 or kind_now[i] == 5:
+            n_act += 1
+    actors = np.empty(n_act, dtype=np.int64)
+    a, cost = dash_effect_all(body, power, dir_deg, effort, dash_power_rate, stamina, extra_stamina, pos[:, 1],
+                              side, dash_rules[0], dash_rules[1], dash_rules[2], dash_rules[3], dash_rules[4],
+                              dash_rules[5], dash_rules[6], dash_rules[7], dash_rules[8], dash_rules[9])
+    t, k = 0, 0
+    for i in range(n):
+        c = kind_now[i]
+        if c == 2:
+            speed = np.hypot(vel[i, 0], vel[i, 1])
+            moment = min(max(power[i], minmoment), maxmoment)
+            turned = body[i] + (moment * (1.0 + turn_noise[t]) / (1.0 + inertia_moment[i] * speed)) * _DEG2RAD
+            body[i] = (turned + np.pi) % (2.0 * np.pi) - np.pi
+            t += 1
+        elif c == 1:
+            accel[i, 0], accel[i, 1] = a[i, 0], a[i, 1]
+            new_stamina[i] = max(0.0, stamina[i] - cost[i])
+        elif c == 3 or c == 4 or c == 5:
+            actors[k] = i
+            k += 1
+        deg = neck[i] * _RAD2DEG + min(max(neck_moment[i], minneckmoment), maxneckmoment)
+        new_neck[i] = min(max(deg, minneckang), maxneckang) * _DEG2RAD
+        if i > 0:
+            dball[i - 1] = np.hypot(pos[i, 0] - pos[0, 0], pos[i, 1] - pos[0, 1])
+    new_neck[0] = 0.0
+    return kind_now, accel, new_neck, new_stamina, dball, actors

@@ -26,6 +26,8 @@ import numpy as np
 import pymunk
 
 from . import collisions
+from .field_kernels import move_finish, move_start
+from .kernels import AVAILABLE as KERNELS
 from .params import ServerParams
 from .player_types import TypeArrays
 
@@ -65,6 +67,7 @@ class Field:
         self.accel_max[BALL] = params.ball_accel_max
         self.set_types(types)
         self._posts = goal_post_centres(params)
+        self._post_x, self._post_y = float(self._posts[3, 0]), float(self._posts[3, 1])  # |x|, |y| of every post
         self._build_space()
 
     def set_types(self, types: TypeArrays) -> None:
@@ -92,6 +95,29 @@ class Field:
         stays and the player is moved off it); ``catcher`` (an object index or -1) is the goalie
         holding the ball, which does not collide with it.
         """
+        if KERNELS:
+            self._step_compiled(accel, rng, play_on, catcher)
+        else:
+            self._step_numpy(accel, rng, play_on, catcher)
+
+    def _step_compiled(self, accel, rng, play_on: bool, catcher: int) -> None:
+        """:meth:`_step_numpy` with its vector parts in :mod:`.field_kernels` (same draws, same order)."""
+        r01 = rng.random(N_OBJECTS)
+        th = rng.uniform(-np.pi, np.pi, N_OBJECTS)
+        pos, v, near = move_start(self.pos, self.vel, np.ascontiguousarray(accel, dtype=np.float64), self.accel_max,
+                                  self.speed_max, self.rand, r01, th, self.size, GOAL_POST_RADIUS, self._post_x,
+                                  self._post_y)
+        self.post_collided[:] = False
+        if near.any():
+            for i in np.nonzero(near)[0]:
+                pos[i], v[i], self.post_collided[i] = self._post_move(self.pos[i], v[i], float(self.size[i]), rng)
+        move_finish(pos, v, self.decay, self.size, bool(play_on), int(catcher), self.collided, self.ball_collided,
+                    self.player_collided)
+        self.pos = pos
+        self.vel = v
+
+    def _step_numpy(self, accel, rng, play_on: bool, catcher: int) -> None:
+        """The reference cycle (the module doc's steps 1-5) in numpy."""
         a = np.asarray(accel, dtype=np.float64)
         an = np.hypot(a[:, 0], a[:, 1])
         over = an > self.accel_max

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .audio import AudioChannel, ball_velocity_changed
-from .command_kernels import dash_effect_all
+from .command_kernels import body_commands
 from .commands import (
     CATCH,
     DASH,
@@ -153,6 +153,13 @@ class Match:
         self.field.stamina = self.energy.stamina
         self.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles of tackle lockout left
         self.catch_ban = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles before a goalie may try to catch again
+        # the scalars of the compiled body commands (command_kernels.body_commands)
+        self._turn_rules = (float(p.minmoment), float(p.maxmoment), float(p.minneckmoment), float(p.maxneckmoment),
+                            float(p.minneckang), float(p.maxneckang))
+        self._dash_rules = tuple(float(v) for v in (
+            p.min_dash_power, p.max_dash_power, p.min_dash_angle, p.max_dash_angle, p.dash_angle_step,
+            p.back_dash_rate, p.side_dash_rate, p.slowness_on_top_for_left_team, p.slowness_on_top_for_right_team,
+            p.player_accel_max))
         self._foul = None  # (side, tackler position) of a foul called this cycle
         self.referee = Referee(p)
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
@@ -319,33 +326,13 @@ class Match:
         p, f, rng, t, en = self.params, self.field, self.rng, self.types, self.energy
         # right team commands were decided in its mirrored frame: directions are relative to
         # the body, so they need no change; only the body itself is mirrored back.
-        kind = np.where(self.tackle_left > 0, NONE, kind)  # the tackle lockout: no body command
-        accel = np.zeros((N_OBJECTS, 2))
-        speed = np.hypot(f.vel[:, 0], f.vel[:, 1])
-        turn = kind == TURN
-        if turn.any():
-            f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng,
-                                                            inertia_moment=t.inertia_moment[turn]))
-        dash = kind == DASH
-        if dash.any():
-            # computed for everyone, kept for the dashers: cheaper than indexing the subsets
-            if KERNELS:
-                a, cost = dash_effect_all(
-                    f.body, power, direction, en.effort, t.dash_power_rate, en.stamina, t.extra_stamina,
-                    np.ascontiguousarray(f.pos[:, 1]), _SIDE, p.min_dash_power, p.max_dash_power, p.min_dash_angle,
-                    p.max_dash_angle, p.dash_angle_step, p.back_dash_rate, p.side_dash_rate,
-                    p.slowness_on_top_for_left_team, p.slowness_on_top_for_right_team, p.player_accel_max)
-            else:
-                a, cost = dash_effect(p, f.body, power, direction, en.effort, dash_power_rate=t.dash_power_rate,
-                                      stamina=en.stamina, extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE)
-            accel = np.where(dash[:, None], a, 0.0)
-            en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
-        neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
-        f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))
-        f.neck[BALL] = 0.0
-        dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        if KERNELS:
+            kind, accel, f.neck, en.stamina, dball, actors = self._body_commands_compiled(kind, power, direction,
+                                                                                        neck_moment)
+        else:
+            kind, accel, dball, actors = self._body_commands_numpy(kind, power, direction, neck_moment)
         charged = self._charged = np.zeros(N_OBJECTS, dtype=bool)
-        for i in np.nonzero((kind == KICK) | (kind == CATCH) | (kind == TACKLE))[0]:
+        for i in actors:
             side = 0 if i < 12 else 1
             if kind[i] == TACKLE:
                 self._tackle(i, side, float(power[i]), accel, kind, foul=bool(direction[i] >= 0.5))
@@ -371,6 +358,43 @@ class Match:
             self._foul = None
         update_stamina(p, en, t.stamina_inc_max, t.effort_min, t.effort_max)
         f.stamina = en.stamina
+
+    def _body_commands_compiled(self, kind, power, direction, neck_moment):
+        """:meth:`_body_commands_numpy` in one kernel (``command_kernels.body_commands``; same draws)."""
+        p, f, t, en = self.params, self.field, self.types, self.energy
+        n_turn = int(np.count_nonzero((kind == TURN) & (self.tackle_left <= 0)))
+        noise = self.rng.uniform(-p.player_rand, p.player_rand, n_turn)  # turn_amount's draw
+        return body_commands(kind, power, direction, neck_moment, self.tackle_left, f.pos, f.vel, f.body, f.neck,
+                             noise, t.inertia_moment, en.effort, t.dash_power_rate, en.stamina, t.extra_stamina,
+                             _SIDE, self._turn_rules, self._dash_rules)
+
+    def _body_commands_numpy(self, kind, power, direction, neck_moment):
+        """The lockout, turns, dashes and turn_necks (reference path): (kind, pushes, distances to the ball, actors).
+
+        Turns change ``field.body`` in place; the neck and the stamina after the dashes are new arrays.
+        The actors are the kickers, catchers and tacklers, in object order.
+        """
+        p, f, rng, t, en = self.params, self.field, self.rng, self.types, self.energy
+        kind = np.where(self.tackle_left > 0, NONE, kind)  # the tackle lockout: no body command
+        accel = np.zeros((N_OBJECTS, 2))
+        speed = np.hypot(f.vel[:, 0], f.vel[:, 1])
+        turn = kind == TURN
+        if turn.any():
+            f.body[turn] = _wrap(f.body[turn] + turn_amount(p, power[turn], speed[turn], rng,
+                                                            inertia_moment=t.inertia_moment[turn]))
+        dash = kind == DASH
+        if dash.any():
+            # computed for everyone, kept for the dashers: cheaper than indexing the subsets
+            a, cost = dash_effect(p, f.body, power, direction, en.effort, dash_power_rate=t.dash_power_rate,
+                                  stamina=en.stamina, extra_stamina=t.extra_stamina, y=f.pos[:, 1], side=_SIDE)
+            accel = np.where(dash[:, None], a, 0.0)
+            en.stamina = np.where(dash, np.maximum(0.0, en.stamina - cost), en.stamina)
+        neck_deg = np.rad2deg(f.neck) + clip(neck_moment, p.minneckmoment, p.maxneckmoment)
+        f.neck = np.deg2rad(clip(neck_deg, p.minneckang, p.maxneckang))
+        f.neck[BALL] = 0.0
+        dball = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
+        actors = np.nonzero((kind == KICK) | (kind == CATCH) | (kind == TACKLE))[0]
+        return kind, accel, dball, actors
 
     def _catch(self, i: int, side: int, dir_deg: float, accel: np.ndarray) -> None:
         """Goalie ``i``'s catch toward ``dir_deg`` (rcssserver 19 ``Player::goalieCatch``).

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernels import AVAILABLE as KERNELS
+from .kernels import njit
 from .params import ServerParams
 
 __all__ = ["StaminaState", "update_stamina", "recover_all"]
@@ -57,7 +59,73 @@ def recover_all(p: ServerParams, effort_max: np.ndarray) -> StaminaState:
 
 
 def update_stamina(p: ServerParams, s: StaminaState, stamina_inc_max, effort_min, effort_max) -> None:
-    """One end-of-cycle update of ``s`` in place (the rules of the module doc), per the players' types."""
+    """One end-of-cycle update of ``s`` in place (the rules of the module doc), per the players' types.
+
+    The four arrays of ``s`` are replaced, never written in place. 1-D float
+    arrays of one length go through the compiled twin (:func:`_update_compiled`, the same
+    arithmetic); anything else, or ``SS2D_KERNELS=numpy``, through :func:`update_stamina_numpy`.
+    """
+    if KERNELS and _one_length(s.stamina, s.effort, s.recovery, s.capacity, stamina_inc_max, effort_min, effort_max):
+        s.stamina, s.effort, s.recovery, s.capacity = _update_compiled(
+            s.stamina, s.effort, s.recovery, s.capacity, stamina_inc_max, effort_min, effort_max, _rules(p))
+        return
+    update_stamina_numpy(p, s, stamina_inc_max, effort_min, effort_max)
+
+
+_RULES: dict[int, tuple] = {}  # id(params) -> (params, the kernel's scalars): ServerParams is frozen
+
+
+def _rules(p: ServerParams) -> tuple:
+    got = _RULES.get(id(p))
+    if got is None or got[0] is not p:
+        if len(_RULES) > 64:
+            _RULES.clear()
+        got = _RULES[id(p)] = (p, (float(p.stamina_max), float(p.recover_dec_thr), float(p.recover_dec),
+                                   float(p.recover_min), float(p.effort_dec_thr), float(p.effort_dec),
+                                   float(p.effort_inc_thr), float(p.effort_inc), float(p.stamina_capacity)))
+    return got[1]
+
+
+def _one_length(first, *others) -> bool:
+    """All 1-D float64 numpy arrays of the first one's length (what the compiled twin takes)."""
+    if type(first) is not np.ndarray or first.ndim != 1 or first.dtype != np.float64:
+        return False
+    shape = first.shape
+    for a in others:
+        if type(a) is not np.ndarray or a.shape != shape or a.dtype != np.float64:
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _update_compiled(stamina, effort, recovery, capacity, stamina_inc_max, effort_min, effort_max,
+                     rules):  # pragma: no cover - compiled
+    stamina_max, recover_dec_thr, recover_dec, recover_min, effort_dec_thr, effort_dec, effort_inc_thr, \
+        effort_inc, stamina_capacity = rules
+    n = stamina.shape[0]
+    st_new, eff_new, rec_new, cap_new = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        st, rec, eff, cap = stamina[i], recovery[i], effort[i], capacity[i]
+        if st <= recover_dec_thr * stamina_max:
+            if rec > recover_min:
+                rec = rec - recover_dec
+            rec = max(rec, recover_min)
+        if st <= effort_dec_thr * stamina_max:
+            if eff > effort_min[i]:
+                eff = eff - effort_dec
+            eff = max(eff, effort_min[i])
+        if st >= effort_inc_thr * stamina_max and eff < effort_max[i]:
+            eff = min(eff + effort_inc, effort_max[i])
+        inc = min(rec * stamina_inc_max[i], stamina_max - st)
+        if stamina_capacity >= 0.0:
+            inc = min(inc, cap)
+            cap = max(cap - inc, 0.0)
+        st_new[i], eff_new[i], rec_new[i], cap_new[i] = min(st + inc, stamina_max), eff, rec, cap
+    return st_new, eff_new, rec_new, cap_new
+
+
+def update_stamina_numpy(p: ServerParams, s: StaminaState, stamina_inc_max, effort_min, effort_max) -> None:
+    """The reference of :func:`update_stamina` in numpy (any common shape)."""
     thr = p.stamina_max
     st = s.stamina
     low = st <= p.recover_dec_thr * thr

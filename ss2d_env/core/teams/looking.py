@@ -162,6 +162,7 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
     weight = np.zeros(n_m)
     rel_dir = np.zeros(n_m)
     prefix = np.zeros(2 * n_s + 1)
+    cands, accs, buffers = np.empty(n_c), np.empty(n_c), np.empty(n_c)
     two_sigma2 = 2.0 * SCAN_SIGMA * SCAN_SIGMA
     for i in range(n_p):
         body = _wrap1(body_next_deg[i])
@@ -184,19 +185,26 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
                     dx = known_next[i, m, 0] - players_next[i, 0]
                     dy = known_next[i, m, 1] - players_next[i, 1]
                     rel_dir[m] = _wrap1(np.rad2deg(np.arctan2(dy, dx)) - body)
+            # members outside, candidates inside: each candidate's sum still adds the members in
+            # order (the same float result), and the inner loop has no dependency to vectorise
             for c in range(n_c):
-                cand = lo + (hi - lo) * steps[c]
-                acc = 0.0
-                buffer = 90.0
-                for m in range(n_m):
-                    if weight[m] != 0.0:
-                        d = _wrap1(rel_dir[m] - cand)
-                        if abs(d) < half - EDGE:
-                            acc += weight[m]
-                            buffer = min(buffer, abs(d + half), abs(d - half))
-                acc *= 1.0 + buffer / 90.0
+                cands[c] = lo + (hi - lo) * steps[c]
+                accs[c] = 0.0
+                buffers[c] = 90.0
+            inner = half - EDGE
+            for m in range(n_m):
+                w = weight[m]
+                if w != 0.0:
+                    r = rel_dir[m]
+                    for c in range(n_c):
+                        d = _wrap1(r - cands[c])
+                        if abs(d) < inner:
+                            accs[c] += w
+                            buffers[c] = min(buffers[c], abs(d + half), abs(d - half))
+            for c in range(n_c):
+                acc = accs[c] * (1.0 + buffers[c] / 90.0)
                 if acc > best:
-                    best, best_c = acc, cand
+                    best, best_c = acc, cands[c]
         if players and best > 1e-5:
             neck[i] = best_c
             continue

@@ -1,0 +1,207 @@
+"""The compiled field step, body commands and stamina update against their numpy references.
+
+``Field._step_compiled`` vs ``Field._step_numpy``, ``command_kernels.body_commands`` vs
+``Match._body_commands_numpy`` and ``stamina._update_compiled`` vs ``update_stamina_numpy``: the
+same inputs and random streams give the same results (bit for bit where no cos/sin is involved),
+on random states built to reach every branch (pushes over the limits, moves into the posts, the
+non-play_on ball rule, a goalie holding the ball, tackle lockouts, stamina thresholds), and a whole
+game with the compiled paths equals one with the numpy paths.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import ss2d_env.core.field as field_module
+import ss2d_env.core.match as match_module
+import ss2d_env.core.stamina as stamina_module
+from ss2d_env.core import kernels
+from ss2d_env.core.commands import CATCH, DASH, KICK, NONE, TACKLE, TURN
+from ss2d_env.core.field import BALL, N_OBJECTS, Field, goal_post_centres
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.stamina import StaminaState, update_stamina, update_stamina_numpy
+
+pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is off: only the numpy paths run")
+
+P = ServerParams()
+
+
+def _random_field(rng: np.random.Generator, near_posts: bool) -> Field:
+    f = Field(P)
+    f.pos = np.column_stack([rng.uniform(-55, 55, N_OBJECTS), rng.uniform(-36, 36, N_OBJECTS)])
+    f.vel = rng.normal(0.0, 0.6, (N_OBJECTS, 2))
+    if near_posts:  # half the objects next to a post, moving into it
+        posts = goal_post_centres(P)
+        k = rng.integers(0, 4, N_OBJECTS // 2)
+        f.pos[: N_OBJECTS // 2] = posts[k] + rng.normal(0.0, 0.4, (N_OBJECTS // 2, 2))
+        f.vel[: N_OBJECTS // 2] = (posts[k] - f.pos[: N_OBJECTS // 2]) * rng.uniform(0.5, 3.0, (N_OBJECTS // 2, 1))
+    else:  # a crowd around the ball: collisions
+        f.pos[1:9] = f.pos[BALL] + rng.normal(0.0, 0.5, (8, 2))
+    return f
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_compiled_step_equals_the_numpy_step(seed):
+    rng = np.random.default_rng(seed)
+    f = _random_field(rng, near_posts=seed % 3 == 0)
+    accel = rng.normal(0.0, 1.5, (N_OBJECTS, 2))  # many over player_accel_max / ball_accel_max
+    accel[rng.random(N_OBJECTS) < 0.3] = 0.0  # unpushed objects: no top-speed clip
+    play_on = seed % 2 == 0
+    catcher = 1 if seed % 4 == 1 else -1
+    g = copy.deepcopy(f)
+    g.space = f.space
+    r1, r2 = np.random.default_rng(100 + seed), np.random.default_rng(100 + seed)
+    f._step_compiled(accel, r1, play_on, catcher)
+    g._step_numpy(accel, r2, play_on, catcher)
+    assert r1.bit_generator.state == r2.bit_generator.state  # the same draws, in the same order
+    np.testing.assert_allclose(f.pos, g.pos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f.vel, g.vel, rtol=0, atol=1e-12)
+    for name in ("collided", "ball_collided", "player_collided", "post_collided"):
+        np.testing.assert_array_equal(getattr(f, name), getattr(g, name), err_msg=name)
+
+
+def test_the_random_states_reach_the_branches():
+    """The states above do hit posts, collide and clip (else the equality test proves little)."""
+    hits = {"post": 0, "collided": 0}
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        f = _random_field(rng, near_posts=seed % 3 == 0)
+        f._step_compiled(rng.normal(0.0, 1.5, (N_OBJECTS, 2)), np.random.default_rng(seed), seed % 2 == 0, -1)
+        hits["post"] += int(f.post_collided.sum())
+        hits["collided"] += int(f.collided.sum())
+    assert hits["post"] >= 5 and hits["collided"] >= 20, hits
+
+
+def test_a_known_move_by_hand():
+    """One object, no noise (rand 0): push 2.0 clipped to accel_max 1.0, top speed 1.05, decay 0.4."""
+    f = Field(P)
+    f.pos[:] = np.arange(N_OBJECTS)[:, None] * np.array([3.0, 0.0]) - np.array([33.0, 20.0])  # far apart
+    f.vel[:] = 0.0
+    f.rand[:] = 0.0
+    accel = np.zeros((N_OBJECTS, 2))
+    accel[5] = (0.0, 2.0)  # clipped to player_accel_max 1.0
+    f.vel[5] = (0.3, 0.0)
+    start = f.pos[5].copy()
+    f._step_compiled(accel, np.random.default_rng(0), True, -1)
+    v = np.array([0.3, 1.0])
+    v = v * f.speed_max[5] / np.hypot(*v) if np.hypot(*v) > f.speed_max[5] else v
+    np.testing.assert_allclose(f.pos[5], start + v, atol=1e-15)
+    np.testing.assert_allclose(f.vel[5], v * f.decay[5], atol=1e-15)
+
+
+def _match_at(seed: int, cycles: int) -> Match:
+    m = Match(MatchConfig(max_cycles=cycles + 10, communication=False), seed=seed)
+    for _ in range(cycles):
+        m.step()
+    return m
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_compiled_body_commands_equal_the_numpy_ones(seed):
+    m = _match_at(seed % 2, 40)
+    rng = np.random.default_rng(seed)
+    kind = rng.choice([NONE, DASH, TURN, KICK, CATCH, TACKLE], N_OBJECTS).astype(np.int8)
+    kind[BALL] = NONE
+    power = rng.uniform(-200.0, 200.0, N_OBJECTS)
+    direction = rng.uniform(-200.0, 200.0, N_OBJECTS)
+    neck = rng.uniform(-250.0, 250.0, N_OBJECTS)
+    m.tackle_left = rng.integers(0, 3, N_OBJECTS) * (rng.random(N_OBJECTS) < 0.3)
+    m.energy.stamina = rng.uniform(0.0, 8000.0, N_OBJECTS)
+    m.energy.stamina[:4] = rng.uniform(0.0, 20.0, 4)  # the consumption capped by stamina + extra
+    other = copy.deepcopy(m)
+    m.rng = np.random.default_rng(7)
+    other.rng = np.random.default_rng(7)
+    k1, a1, neck1, st1, d1, act1 = m._body_commands_compiled(kind, power, direction, neck)
+    k2, a2, d2, act2 = other._body_commands_numpy(kind, power, direction, neck)
+    assert m.rng.bit_generator.state == other.rng.bit_generator.state
+    np.testing.assert_array_equal(k1, k2)
+    np.testing.assert_array_equal(act1, act2)
+    np.testing.assert_array_equal(m.field.body, other.field.body)
+    np.testing.assert_array_equal(neck1, other.field.neck)
+    np.testing.assert_array_equal(st1, other.energy.stamina)
+    np.testing.assert_array_equal(d1, d2)
+    np.testing.assert_allclose(a1, a2, rtol=0, atol=1e-15)
+    assert (k1[m.tackle_left > 0] == NONE).all()
+
+
+def test_the_tackle_lockout_takes_the_turn_out_of_the_draws():
+    """A locked turner draws no turn noise: the stream moves by the unlocked turners only."""
+    m = _match_at(0, 5)
+    kind = np.full(N_OBJECTS, TURN, dtype=np.int8)
+    kind[BALL] = NONE
+    m.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)
+    m.tackle_left[1:11] = 4
+    m.rng = np.random.default_rng(3)
+    m._body_commands_compiled(kind, np.full(N_OBJECTS, 30.0), np.zeros(N_OBJECTS), np.zeros(N_OBJECTS))
+    ref = np.random.default_rng(3)
+    ref.uniform(-1, 1, 12)  # 22 turners - 10 locked
+    assert m.rng.bit_generator.state == ref.bit_generator.state
+
+
+def _random_energy(rng, n):
+    s = StaminaState(stamina=rng.uniform(0.0, 8000.0, n), effort=rng.uniform(0.55, 1.0, n),
+                     recovery=rng.uniform(0.45, 1.0, n), capacity=rng.uniform(-5.0, 200.0, n))
+    s.stamina[: n // 4] = rng.choice([0.0, 2000.0, 2400.0, 2400.0001, 4800.0, 8000.0], n // 4)  # thresholds
+    return s
+
+
+@pytest.mark.parametrize("capacity", [130600.0, 100.0, -1.0])
+def test_the_compiled_stamina_update_equals_the_numpy_one(capacity):
+    p = ServerParams(stamina_capacity=capacity)
+    rng = np.random.default_rng(int(capacity) % 97)
+    n = 500
+    inc, emin, emax = rng.uniform(40, 60, n), rng.uniform(0.55, 0.65, n), rng.uniform(0.9, 1.0, n)
+    a = _random_energy(rng, n)
+    b = a.copy()
+    before = a.copy()
+    update_stamina(p, a, inc, emin, emax)
+    update_stamina_numpy(p, b, inc, emin, emax)
+    for name in ("stamina", "effort", "recovery", "capacity"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert (a.effort != before.effort).any() and (a.recovery != before.recovery).any()
+
+
+def test_the_stamina_update_never_writes_the_old_arrays():
+    rng = np.random.default_rng(0)
+    s = _random_energy(rng, 23)
+    old = s.stamina
+    kept = old.copy()
+    update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
+    assert s.stamina is not old
+    np.testing.assert_array_equal(old, kept)
+
+
+def test_other_shapes_take_the_numpy_path():
+    """(2, 3) arrays, or one array of another length: the numpy reference (broadcasting), not the kernel."""
+    s = StaminaState(stamina=np.full((2, 3), 1000.0), effort=np.full((2, 3), 0.8), recovery=np.ones((2, 3)),
+                     capacity=np.full((2, 3), 130600.0))
+    update_stamina(P, s, np.full(3, 45.0), np.full(3, 0.6), np.full(3, 1.0))
+    # by hand: 1000 <= 0.3 * 8000, so recovery 1 - 0.002 and effort 0.8 - 0.005; gain 0.998 * 45
+    np.testing.assert_allclose(s.recovery, 0.998, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(s.effort, 0.795, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(s.stamina, 1000.0 + 0.998 * 45.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s.capacity, 130600.0 - 0.998 * 45.0, rtol=0, atol=1e-9)
+    assert not stamina_module._one_length(np.zeros(3), np.zeros(4))
+    assert not stamina_module._one_length(np.zeros(3), np.zeros(3, dtype=np.float32))
+    assert not stamina_module._one_length(np.zeros((3, 1)))
+    assert stamina_module._one_length(np.zeros(3), np.zeros(3), np.ones(3))
+
+
+def test_a_game_with_the_compiled_physics_equals_one_with_the_numpy_physics(monkeypatch):
+    def play(compiled: bool):
+        for mod in (match_module, field_module, stamina_module):
+            monkeypatch.setattr(mod, "KERNELS", compiled)
+        m = Match(MatchConfig(max_cycles=600, communication=False), seed=4)
+        while not m.done:
+            m.step()
+        return m.field.pos.copy(), m.field.body.copy(), m.energy.stamina.copy(), tuple(m.referee.score)
+
+    a, b = play(True), play(False)
+    np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a[2], b[2], rtol=0, atol=1e-6)
+    assert a[3] == b[3]
