@@ -29,7 +29,7 @@ import numpy as np
 from .sensor import ObserverArrays, SightingArrays, WorldArrays
 
 __all__ = ["AVAILABLE", "MovableRules", "SeeDraws", "TrackerState", "TrackRules", "TrackedObservers",
-           "see_movables", "track_update", "overlaps"]
+           "see_movables", "track_update", "overlaps", "tracker_tick", "tracker_set_self"]
 
 try:  # pragma: no cover - exercised by whichever path is installed
     if os.environ.get("SS2D_KERNELS", "").lower() == "numpy":
@@ -481,3 +481,27 @@ def overlaps(pos, contact2, out):
                 out[j] = True
                 found = True
     return found
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def tracker_tick(counts, seen, count_max):  # pragma: no cover - compiled
+    """``Tracker.tick`` in place: every count + 1 (capped at ``count_max``), nothing seen yet."""
+    c = counts.reshape(-1)
+    for i in range(c.shape[0]):
+        c[i] = min(c[i] + 1, count_max)
+    s = seen.reshape(-1)
+    for i in range(s.shape[0]):
+        s[i] = False
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def tracker_set_self(slot_pos, slot_vel, slot_body, counts, ident, observers, pos, vel, body):  # pragma: no cover
+    """``Tracker.set_self`` in place: row r's own slot ``observers[r]`` gets the exact pose, counts 0."""
+    for r in range(observers.shape[0]):
+        o = observers[r]
+        slot_pos[r, o, 0], slot_pos[r, o, 1] = pos[o, 0], pos[o, 1]
+        slot_vel[r, o, 0], slot_vel[r, o, 1] = vel[o, 0], vel[o, 1]
+        slot_body[r, o] = body[o]
+        for k in range(counts.shape[0]):
+            counts[k, r, o] = 0
+        ident[r, o] = True

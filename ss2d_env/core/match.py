@@ -40,6 +40,7 @@ from .see_message import SeeBatch, see_full
 from .sense_body import COMMAND_COUNTERS, sense_body
 from .sensor import advance_see_counter, deg2rad, half_cone_rad
 from .stamina import recover_all, update_stamina
+from .teams.decide_kernel import side_frames
 from .teams.looking import DirCounts
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
 from .tracker import Tracker
@@ -239,12 +240,16 @@ class Match:
         neck_moment = np.zeros(N_OBJECTS)
         set_play = ref.set_play()
         sign = _SIDE_SIGN
-        mates = f.pos[1:].reshape(2, 11, 2) * sign
-        mates_vel = f.vel[1:].reshape(2, 11, 2) * sign
-        body = f.body[1:].reshape(2, 11).copy()
-        body[1] = _wrap(body[1] + np.pi)
-        ball = f.pos[BALL][None, :] * sign[:, 0]
-        ball_vel = f.vel[BALL][None, :] * sign[:, 0]
+        if KERNELS:
+            ball, ball_vel, mates, mates_vel, body, opp = side_frames(f.pos, f.vel, f.body)
+        else:
+            mates = f.pos[1:].reshape(2, 11, 2) * sign
+            mates_vel = f.vel[1:].reshape(2, 11, 2) * sign
+            body = f.body[1:].reshape(2, 11).copy()
+            body[1] = _wrap(body[1] + np.pi)
+            ball = f.pos[BALL][None, :] * sign[:, 0]
+            ball_vel = f.vel[BALL][None, :] * sign[:, 0]
+            opp = f.pos[1:].reshape(2, 11, 2)[::-1] * sign  # the other team, in each side's frame
         restart, taker = None, None
         if set_play and ref.restart_side is not None:
             restart = ref.restart_side
@@ -252,7 +257,6 @@ class Match:
                 taker = 0
             else:
                 taker = int(np.argmin(np.hypot(*(mates[restart, 1:] - ball[restart]).T))) + 1
-        opp = f.pos[1:].reshape(2, 11, 2)[::-1] * sign  # the other team, in each side's frame
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
                                      restart_side=restart, taker=taker,
                                      taker_may_kick=ref.may_take())
@@ -288,8 +292,7 @@ class Match:
         change = req_view >= 0
         cc = self.command_counts
         cc[:, _CV] += change & (req_view != self.view_width)
-        for code, col in ((DASH, _DASH), (TURN, _TURN), (KICK, _KICK), (CATCH, _CATCH)):
-            cc[:, col] += kind == code
+        cc[:, _BODY_COLS] += kind[:, None] == _BODY_CODES  # dash, turn, kick, catch
         cc[:, _TN] += neck_moment != 0.0
         self.view_width[change] = req_view[change]
         self.view_width[BALL] = 1
@@ -585,6 +588,8 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
 
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
+_BODY_COLS = np.array([_DASH, _TURN, _KICK, _CATCH])  # command_counts columns counted from the body command
+_BODY_CODES = np.array([DASH, TURN, KICK, CATCH], dtype=np.int8)[None, :]
 _SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
 _NO_TACKLE_PUSH = frozenset({"before_kick_off", "time_over", "other"})  # of PLAY_MODES (Player::tackle)
 _SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)

@@ -141,11 +141,20 @@ class Tracker:
     def tick(self) -> None:
         """Start of a cycle: every counter grows by one (capped), nothing is 'seen' yet."""
         st = self._state
+        if kernels.AVAILABLE and st.counts.flags.c_contiguous and st.seen.flags.c_contiguous:
+            kernels.tracker_tick(st.counts, st.seen, COUNT_MAX)
+            return
         np.minimum(st.counts + 1, COUNT_MAX, out=st.counts)
         st.seen[:] = False
 
     def set_self(self, pos: np.ndarray, vel: np.ndarray, body: np.ndarray) -> None:
         """Exact self pose (the documented default): observers' own slots are always fresh."""
+        if kernels.AVAILABLE:
+            st = self._state
+            kernels.tracker_set_self(st.pos, st.vel, st.body, st.counts, st.ident, self.observers,
+                                     np.asarray(pos, dtype=np.float64), np.asarray(vel, dtype=np.float64),
+                                     np.asarray(body, dtype=np.float64))
+            return
         r, o = self._ar, self.observers
         self.pos[r, o] = pos[o]
         self.vel[r, o] = vel[o]

@@ -20,7 +20,7 @@ import numpy as np
 from ..commands import DASH, TACKLE, TURN
 from ..kernels import njit
 
-__all__ = ["decide_core"]
+__all__ = ["decide_core", "side_frames"]
 
 _PI = np.pi
 _TWO_PI = 2.0 * np.pi
@@ -157,3 +157,32 @@ def decide_core(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, h
         d = np.hypot(bx - mates_pos[restart_side, taker, 0], by - mates_pos[restart_side, taker, 1])
         can[restart_side, taker] = taker_may_kick and d <= kickable_area[restart_side, taker]
     return kind, power, direction, can
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def side_frames(pos, vel, body):  # pragma: no cover - compiled
+    """The decision inputs in each side's own frame (the right team mirrored: x, y -> -x, -y).
+
+    From the global (23, 2) positions, velocities and (23,) bodies [rad] (0 = ball, 1..11 left,
+    12..22 right): (ball (2, 2), ball velocity (2, 2), own players (2, 11, 2), their velocities
+    (2, 11, 2), their bodies (2, 11) [rad; the right's turned by pi, wrapped], the other team
+    (2, 11, 2)) — what ``Match.step`` builds in numpy with ``_SIDE_SIGN``, value for value.
+    """
+    ball = np.empty((2, 2))
+    ball_vel = np.empty((2, 2))
+    mates = np.empty((2, 11, 2))
+    mates_vel = np.empty((2, 11, 2))
+    bodies = np.empty((2, 11))
+    opp = np.empty((2, 11, 2))
+    for k in range(2):
+        ball[0, k], ball[1, k] = pos[0, k], -pos[0, k]
+        ball_vel[0, k], ball_vel[1, k] = vel[0, k], -vel[0, k]
+    for j in range(11):
+        left, right = 1 + j, 12 + j
+        for k in range(2):
+            mates[0, j, k], mates[1, j, k] = pos[left, k], -pos[right, k]
+            mates_vel[0, j, k], mates_vel[1, j, k] = vel[left, k], -vel[right, k]
+            opp[0, j, k], opp[1, j, k] = pos[right, k], -pos[left, k]
+        bodies[0, j] = body[left]
+        bodies[1, j] = _wrap(body[right] + _PI)
+    return ball, ball_vel, mates, mates_vel, bodies, opp

@@ -1,0 +1,116 @@
+"""The small compiled steps around the big kernels, against the numpy code they replace.
+
+``kernels.tracker_tick`` / ``tracker_set_self`` (``Tracker.tick`` / ``set_self``) and
+``decide_kernel.side_frames`` (the side-frame inputs ``Match.step`` builds for the decisions).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ss2d_env.core.kernels as kernels_module
+import ss2d_env.core.match as match_module
+from ss2d_env.core.constants import COUNT_MAX
+from ss2d_env.core.fastmath import wrap_angle
+from ss2d_env.core.match import Match, MatchConfig
+from ss2d_env.core.params import ServerParams
+from ss2d_env.core.teams.decide_kernel import side_frames
+from ss2d_env.core.tracker import Tracker
+
+pytestmark = pytest.mark.skipif(not kernels_module.AVAILABLE, reason="numba is off: only the numpy paths run")
+
+
+def _random_tracker(rng, observers):
+    tr = Tracker(ServerParams(), observers)
+    tr.pos[:] = rng.normal(0, 20, tr.pos.shape)
+    tr.vel[:] = rng.normal(0, 1, tr.vel.shape)
+    tr.body[:] = rng.uniform(-3, 3, tr.body.shape)
+    tr.counts[:] = rng.integers(0, COUNT_MAX + 1, tr.counts.shape)
+    tr.counts[:, 0, 15:18] = COUNT_MAX  # at the cap: stays there
+    tr.seen[:] = rng.random(tr.seen.shape) < 0.5
+    tr.ident[:] = rng.random(tr.ident.shape) < 0.5
+    return tr
+
+
+def _numpy_tracker(monkeypatch):
+    monkeypatch.setattr(kernels_module, "AVAILABLE", False)
+
+
+@pytest.mark.parametrize("observers", [np.arange(1, 23), np.array([3, 9, 14]), np.array([22])])
+def test_tick_and_set_self_equal_the_numpy_code(observers, monkeypatch):
+    rng = np.random.default_rng(len(observers))
+    pos, vel, body = rng.normal(0, 30, (23, 2)), rng.normal(0, 1, (23, 2)), rng.uniform(-3, 3, 23)
+    a = _random_tracker(np.random.default_rng(5), observers)
+    b = _random_tracker(np.random.default_rng(5), observers)
+    a.tick()
+    a.set_self(pos, vel, body)
+    with monkeypatch.context() as mp:
+        _numpy_tracker(mp)
+        b.tick()
+        b.set_self(pos, vel, body)
+    for name in ("pos", "vel", "body", "counts", "seen", "ident"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    rows = np.arange(len(observers))
+    assert (a.counts[:, rows, observers] == 0).all() and a.ident[rows, observers].all()
+    assert not a.seen.any()
+
+
+def test_tick_by_hand():
+    tr = Tracker(ServerParams(), np.array([1]))
+    tr.counts[:] = 5
+    tr.counts[0, 0, 7] = COUNT_MAX
+    tr.seen[:] = True
+    tr.tick()
+    assert tr.counts[0, 0, 6] == 6 and tr.counts[3, 0, 22] == 6 and tr.counts[0, 0, 7] == COUNT_MAX
+    assert not tr.seen.any()
+
+
+def _numpy_frames(pos, vel, body):
+    sign = match_module._SIDE_SIGN
+    mates = pos[1:].reshape(2, 11, 2) * sign
+    mates_vel = vel[1:].reshape(2, 11, 2) * sign
+    bodies = body[1:].reshape(2, 11).copy()
+    bodies[1] = wrap_angle(bodies[1] + np.pi)
+    ball = pos[0][None, :] * sign[:, 0]
+    ball_vel = vel[0][None, :] * sign[:, 0]
+    opp = pos[1:].reshape(2, 11, 2)[::-1] * sign
+    return ball, ball_vel, mates, mates_vel, bodies, opp
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_side_frames_equal_the_numpy_frames(seed):
+    rng = np.random.default_rng(seed)
+    pos, vel, body = rng.normal(0, 30, (23, 2)), rng.normal(0, 1, (23, 2)), rng.uniform(-np.pi, np.pi, 23)
+    body[:3] = [np.pi, -np.pi, 0.0]
+    for got, want in zip(side_frames(pos, vel, body), _numpy_frames(pos, vel, body)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_side_frames_by_hand():
+    pos, vel, body = np.zeros((23, 2)), np.zeros((23, 2)), np.zeros(23)
+    pos[0], vel[0] = (10.0, -3.0), (1.0, 0.5)
+    pos[2], pos[13], body[13] = (-20.0, 5.0), (30.0, 1.0), np.pi / 2  # left_2, right_2
+    ball, ball_vel, mates, _, bodies, opp = side_frames(pos, vel, body)
+    np.testing.assert_array_equal(ball, [[10.0, -3.0], [-10.0, 3.0]])
+    np.testing.assert_array_equal(ball_vel, [[1.0, 0.5], [-1.0, -0.5]])
+    np.testing.assert_array_equal(mates[0, 1], [-20.0, 5.0])
+    np.testing.assert_array_equal(mates[1, 1], [-30.0, -1.0])
+    np.testing.assert_array_equal(opp[0, 1], [30.0, 1.0])
+    np.testing.assert_array_equal(opp[1, 1], [20.0, -5.0])
+    assert bodies[1, 1] == pytest.approx(-np.pi / 2)
+
+
+def test_a_game_with_the_compiled_glue_equals_one_without(monkeypatch):
+    def play(compiled):
+        monkeypatch.setattr(kernels_module, "AVAILABLE", compiled)  # the tracker's tick and set_self
+        monkeypatch.setattr(match_module, "KERNELS", compiled)  # side_frames (and the physics)
+        m = Match(MatchConfig(max_cycles=300), seed=3)
+        while not m.done:
+            m.step()
+        return m.field.pos.copy(), m.tracker.pos.copy(), m.tracker.counts.copy()
+
+    a, b = play(True), play(False)
+    np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(a[2], b[2])
