@@ -114,3 +114,34 @@ def test_a_game_with_the_compiled_glue_equals_one_without(monkeypatch):
     np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-9)
     np.testing.assert_array_equal(a[2], b[2])
+
+
+def test_count_commands_equals_the_numpy_counting():
+    from ss2d_env.core.command_kernels import count_commands
+
+    rng = np.random.default_rng(0)
+    n, cols = 23, 8
+    counts = rng.integers(0, 50, (n, cols))
+    want = counts.copy()
+    kind = rng.integers(0, 6, n).astype(np.int8)
+    req = rng.integers(-1, 3, n)
+    width = rng.integers(0, 3, n)
+    neck = np.where(rng.random(n) < 0.5, 0.0, rng.normal(0, 30, n))
+    codes = match_module._BODY_CODES
+    body_cols = match_module._BODY_COLS
+    count_commands(counts, kind, codes, body_cols, req, width, 6, neck, 7)
+    want[:, 6] += (req >= 0) & (req != width)
+    for code, col in zip(codes, body_cols):
+        want[:, col] += kind == code
+    want[:, 7] += neck != 0.0
+    np.testing.assert_array_equal(counts, want)
+
+
+def test_count_commands_by_hand():
+    from ss2d_env.core.command_kernels import count_commands
+    from ss2d_env.core.commands import DASH, KICK
+
+    counts = np.zeros((2, 4), dtype=np.int64)
+    count_commands(counts, np.array([DASH, KICK], dtype=np.int8), np.array([DASH, KICK], dtype=np.int8),
+                   np.array([0, 1]), np.array([2, 1]), np.array([1, 1]), 2, np.array([0.0, -5.0]), 3)
+    np.testing.assert_array_equal(counts, [[1, 0, 1, 0], [0, 1, 0, 1]])  # a width change only where it differs

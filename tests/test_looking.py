@@ -99,18 +99,27 @@ def test_unknown_opponents_pick_the_windows_older_end(fn):
     assert neck == pytest.approx(50.0)
 
 
-def test_kernel_and_numpy_reference_agree_on_random_states():
+@pytest.mark.parametrize("neck_range, halves", [
+    ((-90.0, 90.0), (30.0, 60.0, 90.0)),  # the server's range: the kernel's run-skipping count
+    ((-60.0, 60.0), (22.5, 45.0)),
+    ((-120.0, 120.0), (30.0, 60.0, 90.0)),  # wider neck range: the general count
+    ((-90.0, 90.0), (95.0, 120.0)),  # cones wider than the fast count's condition
+])
+def test_kernel_and_numpy_reference_agree_on_random_states(neck_range, halves):
     rng = np.random.default_rng(7)
-    for _ in range(100):
+    lo, hi = neck_range
+    for _ in range(60):
         p, m = 22, 23
         a = dict(players_next=rng.uniform(-50, 50, (p, 2)), self_pos=rng.uniform(-50, 50, (p, 2)),
-                 body_next_deg=rng.uniform(-359, 359, p), half_width_deg=rng.choice([30.0, 60.0, 90.0], p),
+                 body_next_deg=rng.uniform(-359, 359, p), half_width_deg=rng.choice(halves, p),
                  known_next=rng.uniform(-50, 50, (p, m, 2)), known_pos=rng.uniform(-50, 50, (p, m, 2)),
                  seen_count=rng.integers(0, 30, (p, m)).astype(float), known=rng.random((p, m)) < 0.9,
                  all_known=rng.random(p) < 0.5, opp_known=rng.random(p) < 0.5,
                  dir_count=rng.integers(0, 11, (p, N_SECTORS)).astype(float),
                  ball_rel_deg=rng.uniform(-180, 180, p), ball_seen=rng.random(p) < 0.5)
-        np.testing.assert_allclose(best_neck(**a), best_neck_numpy(**a))
+        a["known_next"][:, :4] = a["players_next"][:, None, :] + rng.normal(0, 1e-3, (p, 4, 2))  # at +-180 deg too
+        np.testing.assert_allclose(best_neck(**a, neck_min=lo, neck_max=hi), best_neck_numpy(**a, neck_min=lo,
+                                                                                              neck_max=hi))
 
 
 def test_dir_counts_reset_inside_the_cone_and_age_elsewhere():

@@ -15,7 +15,7 @@ import numpy as np
 
 from .kernels import njit
 
-__all__ = ["dash_effect_all", "body_commands"]
+__all__ = ["dash_effect_all", "body_commands", "count_commands"]
 
 _DEG2RAD = np.pi / 180.0  # numpy deg2rad / rad2deg multiply by these
 _RAD2DEG = 180.0 / np.pi
@@ -111,3 +111,22 @@ def body_commands(kind, power, dir_deg, neck_moment, tackle_left, pos, vel, body
             dball[i - 1] = np.hypot(pos[i, 0] - pos[0, 0], pos[i, 1] - pos[0, 1])
     new_neck[0] = 0.0
     return kind_now, accel, new_neck, new_stamina, dball, actors
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def count_commands(counts, kind, codes, code_cols, req_view, view_width, cv_col, neck_moment,
+                   tn_col):  # pragma: no cover - compiled
+    """Add one cycle's commands to the sense_body counters ``counts`` (N, C) in place.
+
+    ``counts[i, code_cols[c]]`` + 1 where ``kind[i] == codes[c]``; ``counts[i, cv_col]`` + 1 where a
+    width is requested (``req_view`` >= 0) that differs from ``view_width``; ``counts[i, tn_col]``
+    + 1 where ``neck_moment`` is not 0 (what ``Match.step`` does in numpy without the kernels).
+    """
+    for i in range(kind.shape[0]):
+        for c in range(codes.shape[0]):
+            if kind[i] == codes[c]:
+                counts[i, code_cols[c]] += 1
+        if req_view[i] >= 0 and req_view[i] != view_width[i]:
+            counts[i, cv_col] += 1
+        if neck_moment[i] != 0.0:
+            counts[i, tn_col] += 1

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .audio import AudioChannel, ball_velocity_changed
-from .command_kernels import body_commands
+from .command_kernels import body_commands, count_commands
 from .commands import (
     CATCH,
     DASH,
@@ -154,6 +154,8 @@ class Match:
         self.field.stamina = self.energy.stamina
         self.tackle_left = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles of tackle lockout left
         self.catch_ban = np.zeros(N_OBJECTS, dtype=np.int64)  # cycles before a goalie may try to catch again
+        self._half_cone = half_cone_rad(np.arange(3), p)  # [rad] half of the view cone per width index
+        self._half_cone_deg = np.rad2deg(self._half_cone)
         # the scalars of the compiled body commands (command_kernels.body_commands)
         self._turn_rules = (float(p.minmoment), float(p.maxmoment), float(p.minneckmoment), float(p.maxneckmoment),
                             float(p.minneckang), float(p.maxneckang))
@@ -291,12 +293,16 @@ class Match:
         # change_view acts at once (the cone of the next see), the counter is not reset
         change = req_view >= 0
         cc = self.command_counts
-        cc[:, _CV] += change & (req_view != self.view_width)
-        cc[:, _BODY_COLS] += kind[:, None] == _BODY_CODES  # dash, turn, kick, catch
-        cc[:, _TN] += neck_moment != 0.0
+        if KERNELS:
+            count_commands(cc, kind, _BODY_CODES, _BODY_COLS, req_view, self.view_width, _CV, neck_moment, _TN)
+        else:
+            cc[:, _CV] += change & (req_view != self.view_width)
+            for code, col in zip(_BODY_CODES, _BODY_COLS):  # dash, turn, kick, catch
+                cc[:, col] += kind == code
+            cc[:, _TN] += neck_moment != 0.0
         self.view_width[change] = req_view[change]
         self.view_width[BALL] = 1
-        half_now = half_cone_rad(self.view_width, p)
+        half_now = self._half_cone[self.view_width]
         self.focus_dir = clip(self.focus_dir, -half_now, half_now)
         self._execute(kind, power, direction, neck_moment)
         ref.cycle += 1
@@ -519,8 +525,7 @@ class Match:
             landmarks=self.config.landmarks, self_localization=self.config.self_localization)
         if ok is not None:
             self.self_estimate[ok] = est[ok]
-        self.dir_counts.update(np.rad2deg(f.body[1:] + f.neck[1:]), np.rad2deg(half_cone_rad(self.view_width[1:],
-                               self.params)), due[1:])
+        self.dir_counts.update(np.rad2deg(f.body[1:] + f.neck[1:]), self._half_cone_deg[self.view_width[1:]], due[1:])
         changed = ball_velocity_changed(self._prev_ball_vel, f.vel[BALL], self.params.ball_decay)
         self._prev_ball_vel = f.vel[BALL].copy()
         if self.config.communication:
@@ -589,7 +594,7 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in
                                          ("kick", "dash", "turn", "turn_neck", "catch", "change_view"))
 _BODY_COLS = np.array([_DASH, _TURN, _KICK, _CATCH])  # command_counts columns counted from the body command
-_BODY_CODES = np.array([DASH, TURN, KICK, CATCH], dtype=np.int8)[None, :]
+_BODY_CODES = np.array([DASH, TURN, KICK, CATCH], dtype=np.int8)
 _SIDE_SIGN = np.array([[[1.0]], [[-1.0]]])  # own frame of each side: the right team is mirrored
 _NO_TACKLE_PUSH = frozenset({"before_kick_off", "time_over", "other"})  # of PLAY_MODES (Player::tackle)
 _SIDE = np.r_[0, np.zeros(11, dtype=np.int64), np.ones(11, dtype=np.int64)]  # each object's side (ball: 0)

@@ -164,6 +164,7 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
     prefix = np.zeros(2 * n_s + 1)
     cands, accs, buffers = np.empty(n_c), np.empty(n_c), np.empty(n_c)
     two_sigma2 = 2.0 * SCAN_SIGMA * SCAN_SIGMA
+    narrow = neck_min >= -90.0 and neck_max <= 90.0  # the candidates' range (the fast count's condition)
     for i in range(n_p):
         body = _wrap1(body_next_deg[i])
         half = half_width_deg[i]
@@ -194,13 +195,30 @@ def _best_neck_compiled(players_next, self_pos, body_next_deg, half_width_deg, k
             inner = half - EDGE
             for m in range(n_m):
                 w = weight[m]
-                if w != 0.0:
-                    r = rel_dir[m]
-                    for c in range(n_c):
-                        d = _wrap1(r - cands[c])
-                        if abs(d) < inner:
-                            accs[c] += w
-                            buffers[c] = min(buffers[c], abs(d + half), abs(d - half))
+                if w == 0.0:
+                    continue
+                r = rel_dir[m]
+                if narrow and inner < 90.0:
+                    # r in [-180, 180] and the candidates in [-90, 90]: x = r - cand lies in
+                    # [-270, 270], where |wrap(x)| < inner < 90 holds exactly when |x| < inner
+                    # (a wrapped x is 90 or more from 0); x falls as the candidates rise, so the
+                    # members' candidates are one run: skip to it, stop after it
+                    c = 0
+                    while c < n_c and r - cands[c] >= inner:
+                        c += 1
+                    while c < n_c:
+                        d = r - cands[c]
+                        if d <= -inner:
+                            break
+                        accs[c] += w
+                        buffers[c] = min(buffers[c], abs(d + half), abs(d - half))
+                        c += 1
+                    continue
+                for c in range(n_c):
+                    d = _wrap1(r - cands[c])
+                    if abs(d) < inner:
+                        accs[c] += w
+                        buffers[c] = min(buffers[c], abs(d + half), abs(d - half))
             for c in range(n_c):
                 acc = accs[c] * (1.0 + buffers[c] / 90.0)
                 if acc > best:
