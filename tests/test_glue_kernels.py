@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -145,3 +147,47 @@ def test_count_commands_by_hand():
     count_commands(counts, np.array([DASH, KICK], dtype=np.int8), np.array([DASH, KICK], dtype=np.int8),
                    np.array([0, 1]), np.array([2, 1]), np.array([1, 1]), 2, np.array([0.0, -5.0]), 3)
     np.testing.assert_array_equal(counts, [[1, 0, 1, 0], [0, 1, 0, 1]])  # a width change only where it differs
+
+
+def test_the_unquantize_table_equals_the_numpy_unquantisation():
+    from ss2d_env.core.tracker import unquantize_distance
+
+    table = kernels_module.unquantize_table(0.1)
+    assert table.shape == (3, kernels_module.UNQ_TABLE_SIZE)
+    np.testing.assert_array_equal(table[0], np.rint(table[0] / 0.1) * 0.1)  # what the sensor prints
+    avg, err = unquantize_distance(table[0], 0.1)
+    np.testing.assert_allclose(table[1], avg, rtol=1e-14, atol=1e-15)  # numpy exp/log vs libm: ulps
+    np.testing.assert_allclose(table[2], err, rtol=1e-14, atol=1e-13)
+    # by hand, seen 0.0: lo = 0, hi = exp((rint(log(0.049999) / 0.1) + 0.49999) * 0.1) = exp(-2.950001)
+    assert table[1, 0] == pytest.approx(math.exp(-2.950001) / 2.0, rel=1e-12)
+    assert table[2, 0] == pytest.approx(math.exp(-2.950001) / 2.0, rel=1e-12)
+
+
+def test_a_tracker_update_with_the_table_equals_one_without(monkeypatch):
+    """Seen distances off the table (parsed text like 12.3, gaussian noise, > 300 m) go the direct way."""
+    from ss2d_env.core import tracker as tracker_module
+
+    m = Match(MatchConfig(max_cycles=60, communication=False), seed=1)
+    while not m.done:
+        m.step()
+    batch = m.last_see
+    assert batch is not None
+    mv = batch.movables
+    vis = mv.kind != 0
+    mv.dist[vis] = np.where(np.arange(vis.sum()) % 3 == 0, np.round(mv.dist[vis], 1) + 1e-9, mv.dist[vis])
+    obs = batch.observer_index
+    f = m.field
+
+    def update(table):
+        tr = Tracker(ServerParams(), np.arange(1, 23))
+        if table is not None:
+            monkeypatch.setattr(tr, "_rules", {a: r[:-1] + (table,) for a, r in tr._rules.items()})
+        tr.update(batch, f.pos[obs], f.vel[obs], f.body[obs] + f.neck[obs])
+        return tr
+
+    a, b = update(None), update(np.zeros((3, 1)))
+    assert tracker_module._unquantize_table(0.1).shape[1] > 1
+    np.testing.assert_array_equal(a.pos, b.pos)
+    np.testing.assert_array_equal(a.vel, b.vel)
+    np.testing.assert_array_equal(a.dist_error, b.dist_error)
+    assert (a.counts[0] == 0).sum() > 3 * len(obs)

@@ -29,7 +29,8 @@ import numpy as np
 from .sensor import ObserverArrays, SightingArrays, WorldArrays
 
 __all__ = ["AVAILABLE", "MovableRules", "SeeDraws", "TrackerState", "TrackRules", "TrackedObservers",
-           "see_movables", "track_update", "overlaps", "tracker_tick", "tracker_set_self"]
+           "see_movables", "track_update", "overlaps", "tracker_tick", "tracker_set_self",
+           "unquantize_table", "UNQ_TABLE_SIZE"]
 
 try:  # pragma: no cover - exercised by whichever path is installed
     if os.environ.get("SS2D_KERNELS", "").lower() == "numpy":
@@ -250,7 +251,10 @@ class TrackRules(NamedTuple):
     ``qstep`` (quantize_step of the seen distances), ``gate_speed`` [m/cycle] (player_speed_max *
     (1 + player_rand)), ``team`` (23,) int64 side of each slot (-1 ball, 0 left, 1 right),
     ``count_max`` (COUNT_MAX: the never-seen count), ``sequential`` (librcsc's message order;
-    else the 'global' association).
+    else the 'global' association). ``unq_table`` (3, T): the seen distances ``k * 0.1`` as
+    the sensor prints them (row 0) with their unquantised midpoint and half-width (rows 1, 2;
+    :func:`unquantize_table`), a lookup for the sightings whose distance is exactly one of
+    them (the others are unquantised directly: the same values).
     """
 
     qstep: float
@@ -258,6 +262,23 @@ class TrackRules(NamedTuple):
     team: np.ndarray
     count_max: int
     sequential: bool
+    unq_table: np.ndarray
+
+
+UNQ_TABLE_SIZE = 3001  # seen distances 0.0 .. 300.0 m in 0.1 m steps
+
+
+def unquantize_table(qstep: float, size: int = UNQ_TABLE_SIZE) -> np.ndarray:
+    """(3, size): distances ``k * 0.1`` (``rint(x / 0.1) * 0.1`` prints them) and their (midpoint, half-width) [m].
+
+    Computed by the kernel's own :func:`_unquantize`, so a lookup equals the direct call bit for bit.
+    """
+    table = np.empty((3, size))
+    for k in range(size):
+        d = float(k) * 0.1
+        table[0, k] = d
+        table[1, k], table[2, k] = _unquantize(d, qstep)
+    return table
 
 
 class TrackedObservers(NamedTuple):
@@ -313,6 +334,8 @@ def track_update(observers, sightings, state, rules, slot_out):
                                                             state.counts, state.seen, state.ident)
     qstep, gate_speed, team, count_max, sequential = (rules.qstep, rules.gate_speed, rules.team, rules.count_max,
                                                       rules.sequential)
+    unq_table = rules.unq_table
+    unq_limit = (unq_table.shape[1] - 1) * 0.1
     k_n, m_n = kind.shape
     gx = np.zeros((k_n, m_n))
     gy = np.zeros((k_n, m_n))
@@ -327,7 +350,12 @@ def track_update(observers, sightings, state, rules, slot_out):
             slot_out[k, j] = -1
             if kind[k, j] == 0:
                 continue
-            a, e = _unquantize(dist[k, j], qstep)
+            d = dist[k, j]
+            t = int(d * 10.0 + 0.5) if 0.0 <= d < unq_limit else -1
+            if t >= 0 and unq_table[0, t] == d:
+                a, e = unq_table[1, t], unq_table[2, t]
+            else:
+                a, e = _unquantize(d, qstep)
             g = direction[k, j] * (_PI / 180.0) + face[k]
             avg[k, j], err[k, j] = a, e
             cg[k, j], sg[k, j] = math.cos(g), math.sin(g)

@@ -21,6 +21,8 @@ The default ``association="sequential"`` assigns in message order as librcsc doe
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from . import kernels
@@ -37,6 +39,14 @@ __all__ = ["Tracker", "TrackerState", "TrackRules", "TrackedObservers", "unquant
 N_OBJECTS = 23
 ASSOCIATIONS = ("global", "sequential")
 _TEAM = np.r_[-1, np.zeros(11, int), np.ones(11, int)]
+
+
+@lru_cache(maxsize=8)
+def _unquantize_table(qstep: float) -> np.ndarray:
+    """The compiled update's lookup of seen distances (``kernels.unquantize_table``), once per step size."""
+    table = kernels.unquantize_table(qstep)
+    table.setflags(write=False)
+    return table
 # which slot may take a numberless sighting at message column j (seen "p TeamX" players)
 _TEAM_OK = (_TEAM[None, :] == _TEAM[:, None]) & (_TEAM[:, None] >= 0)
 _PLAYER_SLOTS = _TEAM >= 0
@@ -91,8 +101,9 @@ class Tracker:
         )
         self._state_tuple = tuple(self._state)
         self._gate_speed = params.player_speed_max * (1.0 + params.player_rand)
+        table = _unquantize_table(float(params.quantize_step)) if kernels.AVAILABLE else np.zeros((3, 1))
         self._rules = {a: tuple(TrackRules(params.quantize_step, self._gate_speed, _TEAM, COUNT_MAX,
-                                           a == "sequential")) for a in ASSOCIATIONS}
+                                           a == "sequential", table)) for a in ASSOCIATIONS}
         self._last_assignment = None
         self._ar = np.arange(k)
 
