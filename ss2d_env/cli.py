@@ -173,7 +173,7 @@ def _bench_env(args) -> int:
 
     if args.profile:
         print(profile_game(cycles=args.cycles, seed=args.seed))
-    res = bench_env(cycles=args.cycles, seed=args.seed)
+    res = bench_env(cycles=args.cycles, seed=args.seed, repeats=args.repeats)
     print(format_bench_env(res))
     if args.json:
         print(json.dumps(res))
@@ -486,6 +486,8 @@ def build_parser() -> argparse.ArgumentParser:
     bsub = bench.add_subparsers(dest="what", required=True, metavar="WHAT")
     p = _command(bsub, "env", "full-game cycles/s and env steps/s", _bench_env)
     p.add_argument("--cycles", type=positive_int, default=3000, help="cycles of the timed game")
+    p.add_argument("--repeats", type=positive_int, default=3,
+                   help="timed games with communication (the median is printed)")
     p.add_argument("--seed", type=int, default=0, help="game seed")
     p.add_argument("--profile", action="store_true", help="first print where the time of one game goes (cProfile)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")

@@ -54,10 +54,18 @@ def test_fidelity_bad_files(tmp_path):
 
 
 def test_bench_env_json():
-    res = ss2d("bench", "env", "--cycles", "200", "--json")
+    res = ss2d("bench", "env", "--cycles", "200", "--repeats", "3", "--json")
     d = json.loads(res.stdout.strip().splitlines()[-1])
-    for key in ("full_game_cycles_per_s", "gym_steps_per_s", "parallel_steps_per_s"):
+    for key in ("full_game_cycles_per_s", "full_game_no_comm_cycles_per_s", "gym_steps_per_s",
+                "parallel_steps_per_s", "warmup_s"):
         assert d[key] > 0
+    assert len(d["full_game_runs"]) == 3 and d["full_game_cycles_per_s"] == sorted(d["full_game_runs"])[1]
+    assert "median of 3" in res.stdout and "communication off" in res.stdout
+
+
+def test_bench_env_refuses_zero_repeats():
+    res = ss2d("bench", "env", "--repeats", "0", check=False)
+    assert res.returncode == 2 and "repeats" in res.stderr
 
 
 def test_demo_writes_outputs(tmp_path):
@@ -76,7 +84,7 @@ def test_bench_env_profile_prints_the_profile_first():
     res = ss2d("bench", "env", "--cycles", "50", "--profile")
     out = res.stdout
     assert "tottime" in out and "match.py" in out
-    assert out.index("tottime") < out.index("full game (22 observers")
+    assert out.index("tottime") < out.index("full game, communication on")
 
 
 def test_rcg_write_of_a_generated_game(tmp_path):
