@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-__all__ = ["resolve", "resolve_python", "EPS", "MAX_PASSES"]
+__all__ = ["resolve", "resolve_python", "resolve_kernel", "EPS", "MAX_PASSES"]
 
 EPS = 1.0e-10  # rcssserver's EPS
 MAX_PASSES = 10
@@ -134,7 +134,7 @@ except ImportError:  # pragma: no cover - numba absent
     COMPILED = False
 
 # what other kernels call (``field_kernels.move_finish``): the compiled twin, or the Python one
-_resolve_kernel = _resolve_compiled if _resolve_compiled is not None else resolve_python
+resolve_kernel = _resolve_compiled if _resolve_compiled is not None else resolve_python
 
 
 def resolve(pos, size, play_on, catcher, collided, ball_collided, player_collided):

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .collisions import _resolve_kernel
+from .collisions import resolve_kernel
 from .kernels import njit
 
 __all__ = ["move_start", "move_finish"]
@@ -68,7 +68,7 @@ def move_finish(pos, v, decay, size, play_on, catcher, collided, ball_collided, 
         collided[i] = False
         ball_collided[i] = False
         player_collided[i] = False
-    _resolve_kernel(pos, size, play_on, catcher, collided, ball_collided, player_collided)
+    resolve_kernel(pos, size, play_on, catcher, collided, ball_collided, player_collided)
     for i in range(n):
         if collided[i]:
             v[i, 0] *= -0.1
