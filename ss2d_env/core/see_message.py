@@ -99,10 +99,10 @@ def see_full(
     else:
         o_pos, o_vel = pos[rows, idx], vel[rows, idx]
         o_body, o_neck = body[rows, idx], neck[rows, idx]
-    half = half_cone_rad(view_width, params)
+    half = _half_cones(params)[np.asarray(view_width, dtype=np.int64)]  # half_cone_rad, tabled per width
     focus_pos = o_pos  # the default focus: the observer itself
-    if focus_dist is not None and np.any(np.asarray(focus_dist) != 0.0):
-        fd = np.asarray(focus_dist, dtype=np.float64)
+    fd = None if focus_dist is None else np.asarray(focus_dist, dtype=np.float64)
+    if fd is not None and fd.any():  # any focus not 0 (NaN counts, as != 0 would)
         fa = o_body + o_neck + np.asarray(focus_dir, dtype=np.float64)
         focus_pos = o_pos + fd[:, None] * np.stack([np.cos(fa), np.sin(fa)], axis=1)
     observers = ObserverArrays(idx, o_pos, o_vel, o_body, o_neck, half, focus_pos)
@@ -146,6 +146,12 @@ def _per_params(fn):
 
     wrapper.__doc__ = fn.__doc__
     return wrapper
+
+
+@_per_params
+def _half_cones(p: ServerParams) -> np.ndarray:
+    """(3,) :func:`half_cone_rad` of the narrow, normal and wide view [rad]."""
+    return half_cone_rad(np.arange(3), p)
 
 
 @_per_params
