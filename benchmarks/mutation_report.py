@@ -56,7 +56,12 @@ MODULES = {
     "sense_body": ("ss2d_env/core/sense_body.py", ["tests/test_sense_body.py"]),
     "match": ("ss2d_env/core/match.py", _MATCH + ["tests/test_episodes.py", "tests/test_belief_play.py"]),
     "scripted": ("ss2d_env/core/teams/scripted.py", _MATCH),
-    "stamina": ("ss2d_env/core/stamina.py", ["tests/test_stamina.py", "tests/test_check_physics.py"]),
+    "stamina": ("ss2d_env/core/stamina.py", ["tests/test_stamina.py", "tests/test_check_physics.py",
+                                             "tests/test_physics_kernels.py"]),
+    "field_kernels": ("ss2d_env/core/field_kernels.py", ["tests/test_physics_kernels.py"]),
+    "command_kernels": ("ss2d_env/core/command_kernels.py", ["tests/test_physics_kernels.py",
+                                                             "tests/test_command_kernels.py",
+                                                             "tests/test_glue_kernels.py"]),
     "collisions": ("ss2d_env/core/collisions.py", ["tests/test_collisions.py"]),
     "looking": ("ss2d_env/core/teams/looking.py", ["tests/test_looking.py"]),
     # core: hearing
@@ -87,7 +92,10 @@ MODULES = {
 }
 CAUGHT = {"killed", "timeout", "segfault", "caught by type check"}
 # numba cannot compile mutmut's trampolines: these modules run their pure-Python twin under mutation
-MODULE_ENV = {"collisions": {"SS2D_KERNELS": "numpy"}, "looking": {"SS2D_KERNELS": "numpy"}}
+MODULE_ENV = {"collisions": {"SS2D_KERNELS": "numpy"}, "looking": {"SS2D_KERNELS": "numpy"},
+              # the kernels run as plain Python (njit a no-op): mutmut's trampolines cannot be compiled
+              "field_kernels": {"SS2D_KERNELS": "numpy"}, "command_kernels": {"SS2D_KERNELS": "numpy"},
+              "stamina": {"SS2D_KERNELS": "numpy"}}
 
 
 def _status(code) -> str:

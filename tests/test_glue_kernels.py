@@ -20,7 +20,9 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.core.teams.decide_kernel import side_frames
 from ss2d_env.core.tracker import Tracker
 
-pytestmark = pytest.mark.skipif(not kernels_module.AVAILABLE, reason="numba is off: only the numpy paths run")
+# The kernels run as plain Python when numba is off (SS2D_KERNELS=numpy, the mutation runs): the
+# unit tests compare them with the numpy code either way; the whole-game ones need the compiled speed.
+needs_numba = pytest.mark.skipif(not kernels_module.AVAILABLE, reason="whole games need the compiled kernels")
 
 
 def _random_tracker(rng, observers):
@@ -45,8 +47,8 @@ def test_tick_and_set_self_equal_the_numpy_code(observers, monkeypatch):
     pos, vel, body = rng.normal(0, 30, (23, 2)), rng.normal(0, 1, (23, 2)), rng.uniform(-3, 3, 23)
     a = _random_tracker(np.random.default_rng(5), observers)
     b = _random_tracker(np.random.default_rng(5), observers)
-    a.tick()
-    a.set_self(pos, vel, body)
+    kernels_module.tracker_tick(a.counts, a.seen, COUNT_MAX)  # the kernels themselves (plain Python without numba)
+    kernels_module.tracker_set_self(a.pos, a.vel, a.body, a.counts, a.ident, a.observers, pos, vel, body)
     with monkeypatch.context() as mp:
         _numpy_tracker(mp)
         b.tick()
@@ -103,6 +105,7 @@ def test_side_frames_by_hand():
     assert bodies[1, 1] == pytest.approx(-np.pi / 2)
 
 
+@needs_numba
 def test_a_game_with_the_compiled_glue_equals_one_without(monkeypatch):
     def play(compiled):
         monkeypatch.setattr(kernels_module, "AVAILABLE", compiled)  # the tracker's tick and set_self
@@ -163,6 +166,7 @@ def test_the_unquantize_table_equals_the_numpy_unquantisation():
     assert table[2, 0] == pytest.approx(math.exp(-2.950001) / 2.0, rel=1e-12)
 
 
+@needs_numba
 def test_a_tracker_update_with_the_table_equals_one_without(monkeypatch):
     """Seen distances off the table (parsed text like 12.3, gaussian noise, > 300 m) go the direct way."""
     from ss2d_env.core import tracker as tracker_module

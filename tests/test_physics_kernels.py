@@ -25,7 +25,9 @@ from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.stamina import StaminaState, update_stamina, update_stamina_numpy
 
-pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is off: only the numpy paths run")
+# The kernels run as plain Python when numba is off (SS2D_KERNELS=numpy, the mutation runs): the
+# unit tests compare them with the numpy code either way; the whole-game ones need the compiled speed.
+needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="whole games need the compiled kernels")
 
 P = ServerParams()
 
@@ -191,6 +193,7 @@ def test_other_shapes_take_the_numpy_path():
     assert stamina_module._one_length(np.zeros(3), np.zeros(3), np.ones(3))
 
 
+@needs_numba
 def test_a_game_with_the_compiled_physics_equals_one_with_the_numpy_physics(monkeypatch):
     def play(compiled: bool):
         for mod in (match_module, field_module, stamina_module):
