@@ -160,7 +160,9 @@ def test_the_compiled_stamina_update_equals_the_numpy_one(capacity):
     a = _random_energy(rng, n)
     b = a.copy()
     before = a.copy()
-    update_stamina(p, a, inc, emin, emax)
+    # the kernel itself (plain Python without numba), against the numpy reference
+    a.stamina, a.effort, a.recovery, a.capacity = stamina_module._update_compiled(
+        a.stamina, a.effort, a.recovery, a.capacity, inc, emin, emax, stamina_module._rules(p))
     update_stamina_numpy(p, b, inc, emin, emax)
     for name in ("stamina", "effort", "recovery", "capacity"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
@@ -208,3 +210,20 @@ def test_a_game_with_the_compiled_physics_equals_one_with_the_numpy_physics(monk
     np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-9)
     np.testing.assert_allclose(a[2], b[2], rtol=0, atol=1e-6)
     assert a[3] == b[3]
+
+
+def test_update_stamina_dispatches_one_length_arrays_to_the_kernel(monkeypatch):
+    calls = []
+
+    def spy(*args):
+        calls.append(len(args))
+        return tuple(a.copy() for a in args[:4])
+
+    monkeypatch.setattr(stamina_module, "KERNELS", True)
+    monkeypatch.setattr(stamina_module, "_update_compiled", spy)
+    s = _random_energy(np.random.default_rng(1), 23)
+    update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
+    assert calls == [8]
+    monkeypatch.setattr(stamina_module, "KERNELS", False)
+    update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
+    assert calls == [8]  # numba off: the numpy path
