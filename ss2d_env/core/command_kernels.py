@@ -15,14 +15,16 @@ import numpy as np
 
 from .kernels import njit
 
+# Each kernel is a plain function ``_name_py`` compiled under its public name: without numba (or with
+# SS2D_KERNELS=numpy) the public name is the plain function, which mutation testing can reach.
+
 __all__ = ["dash_effect_all", "body_commands", "count_commands"]
 
 _DEG2RAD = np.pi / 180.0  # numpy deg2rad / rad2deg multiply by these
 _RAD2DEG = 180.0 / np.pi
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def dash_effect_all(body, power, dir_deg, effort, dash_power_rate, stamina, extra_stamina, y, side,
+def _dash_effect_all_py(body, power, dir_deg, effort, dash_power_rate, stamina, extra_stamina, y, side,
                     min_dash_power, max_dash_power, min_dash_angle, max_dash_angle, dash_angle_step,
                     back_dash_rate, side_dash_rate, slow_left, slow_right, accel_max):  # pragma: no cover
     """(accel (N, 2) [m/cycle^2], stamina consumed (N,)): :func:`~.commands.dash_effect` for N players."""
@@ -56,8 +58,10 @@ def dash_effect_all(body, power, dir_deg, effort, dash_power_rate, stamina, extr
     return accel, cost
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def body_commands(kind, power, dir_deg, neck_moment, tackle_left, pos, vel, body, neck, turn_noise, inertia_moment,
+dash_effect_all = njit(cache=True, nogil=True, error_model="numpy")(_dash_effect_all_py)
+
+
+def _body_commands_py(kind, power, dir_deg, neck_moment, tackle_left, pos, vel, body, neck, turn_noise, inertia_moment,
                   effort, dash_power_rate, stamina, extra_stamina, side, turn_rules, dash_rules):  # pragma: no cover
     """One cycle's turn, dash and turn_neck for the N objects, as ``Match._execute`` does them in numpy.
 
@@ -113,8 +117,10 @@ def body_commands(kind, power, dir_deg, neck_moment, tackle_left, pos, vel, body
     return kind_now, accel, new_neck, new_stamina, dball, actors
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def count_commands(counts, kind, codes, code_cols, req_view, view_width, cv_col, neck_moment,
+body_commands = njit(cache=True, nogil=True, error_model="numpy")(_body_commands_py)
+
+
+def _count_commands_py(counts, kind, codes, code_cols, req_view, view_width, cv_col, neck_moment,
                    tn_col):  # pragma: no cover - compiled
     """Add one cycle's commands to the sense_body counters ``counts`` (N, C) in place.
 
@@ -130,3 +136,6 @@ def count_commands(counts, kind, codes, code_cols, req_view, view_width, cv_col,
             counts[i, cv_col] += 1
         if neck_moment[i] != 0.0:
             counts[i, tn_col] += 1
+
+
+count_commands = njit(cache=True, nogil=True, error_model="numpy")(_count_commands_py)

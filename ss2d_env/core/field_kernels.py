@@ -20,11 +20,13 @@ import numpy as np
 from .collisions import resolve_kernel
 from .kernels import njit
 
+# Each kernel is a plain function ``_name_py`` compiled under its public name: without numba (or with
+# SS2D_KERNELS=numpy) the public name is the plain function, which mutation testing can reach.
+
 __all__ = ["move_start", "move_finish"]
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def move_start(pos, vel, accel, accel_max, speed_max, rand, r01, theta, size, post_r, post_x,
+def _move_start_py(pos, vel, accel, accel_max, speed_max, rand, r01, theta, size, post_r, post_x,
                post_y):  # pragma: no cover
     """(end positions (N, 2), velocities (N, 2) before decay, near a post (N,) bool)."""
     n = pos.shape[0]
@@ -58,8 +60,11 @@ def move_start(pos, vel, accel, accel_max, speed_max, rand, r01, theta, size, po
     return new, v, near
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def move_finish(pos, v, decay, size, play_on, catcher, collided, ball_collided, player_collided):  # pragma: no cover
+move_start = njit(cache=True, nogil=True, error_model="numpy")(_move_start_py)
+
+
+def _move_finish_py(pos, v, decay, size, play_on, catcher, collided, ball_collided,
+                    player_collided):  # pragma: no cover
     """Decay ``v``, resolve the collisions of ``pos`` and bounce the colliders, all in place."""
     n = pos.shape[0]
     for i in range(n):
@@ -73,3 +78,6 @@ def move_finish(pos, v, decay, size, play_on, catcher, collided, ball_collided, 
         if collided[i]:
             v[i, 0] *= -0.1
             v[i, 1] *= -0.1
+
+
+move_finish = njit(cache=True, nogil=True, error_model="numpy")(_move_finish_py)
