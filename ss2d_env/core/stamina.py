@@ -97,8 +97,7 @@ def _one_length(first, *others) -> bool:
     return True
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _update_compiled(stamina, effort, recovery, capacity, stamina_inc_max, effort_min, effort_max,
+def _update_py(stamina, effort, recovery, capacity, stamina_inc_max, effort_min, effort_max,
                      rules):  # pragma: no cover - compiled
     stamina_max, recover_dec_thr, recover_dec, recover_min, effort_dec_thr, effort_dec, effort_inc_thr, \
         effort_inc, stamina_capacity = rules
@@ -122,6 +121,10 @@ def _update_compiled(stamina, effort, recovery, capacity, stamina_inc_max, effor
             cap = max(cap - inc, 0.0)
         st_new[i], eff_new[i], rec_new[i], cap_new[i] = min(st + inc, stamina_max), eff, rec, cap
     return st_new, eff_new, rec_new, cap_new
+
+
+# compiled under its own name; without numba the plain function (which mutation testing reaches)
+_update_compiled = njit(cache=True, nogil=True, error_model="numpy")(_update_py)
 
 
 def update_stamina_numpy(p: ServerParams, s: StaminaState, stamina_inc_max, effort_min, effort_max) -> None:
