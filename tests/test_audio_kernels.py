@@ -63,7 +63,8 @@ def _truth(rng, half=30.0):
     return pos, vel, body, stamina
 
 
-def _talk_run(seed: int):
+def _talk_run(seed: int, wait_p: float = 0.0):
+    """Six cycles of random worlds through one Talk; ``wait_p``: each player's chance of a wait request."""
     rng = np.random.default_rng(seed)
     talk = Talk(P)
     out = []
@@ -72,8 +73,9 @@ def _talk_run(seed: int):
                            ident_p=rng.choice([0.02, 0.05, 0.1, 0.8]))
         tr = _tracker(st)
         pos, vel, body, stamina = _truth(rng)
+        wait = rng.random(23) < wait_p if wait_p > 0.0 else None
         says, att = talk.decide(100 + 3 * t + seed, bool(rng.random() < 0.7), tr, pos, vel, body,
-                                bool(rng.random() < 0.3), stamina)
+                                bool(rng.random() < 0.3), stamina, wait)
         out.append((says, att.tolist(), talk.last_said.tolist(), talk._prev_ball_vel.tolist(),
                     talk._prev_vel_valid.tolist()))
     return out
@@ -83,6 +85,19 @@ def _talk_run(seed: int):
 def test_talk_decide_compiled_equals_reference(monkeypatch, seed):
     fast, ref = _both(monkeypatch, lambda: _talk_run(seed))
     assert fast == ref
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_talk_with_wait_requests_compiled_equals_reference(monkeypatch, seed):
+    fast, ref = _both(monkeypatch, lambda: _talk_run(seed, wait_p=0.4))
+    assert fast == ref
+
+
+def test_talk_random_wait_requests_exercise_every_kind():
+    """The wait-request worlds reach w + b, w + P, w + Q (never B or R after w), w + s and a bare w."""
+    texts = [text for seed in range(40) for cyc in _talk_run(seed, wait_p=0.4) for _, text in cyc[0]]
+    heads = {text[:2] for text in texts if text.startswith("w")}
+    assert {"wb", "wP", "wQ", "ws", "w"} <= heads and not heads & {"wB", "wR"}
 
 
 def test_talk_random_worlds_exercise_every_message_kind(monkeypatch):
@@ -100,15 +115,18 @@ def _random_text(rng) -> str:
     if kind <= 3:
         n = int(rng.integers(1, 4))
         items = [sm.Players(tuple((int(rng.integers(1, 23)), xy()) for _ in range(n)))]
-        if n < 3 and rng.random() < 0.7:
+        if n < 3 and rng.random() < 0.3:
+            items = [sm.WaitRequest()] + items  # what a player moving to its set-play spot says
+        if n < 3 and rng.random() < 0.7 and len(sm.encode_say(items)) <= 8:
             items.append(sm.Stamina(0.5, float(rng.uniform(0, 8000))))
         return sm.encode_say(items)
     if kind <= 5:
         return sm.encode_say([sm.BallPlayer(xy(), (float(rng.normal(0, 2)), float(rng.normal(0, 2))),
                                             int(rng.integers(1, 23)), xy(), float(rng.uniform(-180, 180)))])
-    if kind == 6:  # items the kernel leaves to the Python decoder
+    if kind == 6:  # items the kernel leaves to the Python decoder (and b, w, which it reads)
         return str(rng.choice(["b" + ac.encode_pos_vel5(xy(), (0.3, -0.2)), "T" + "abcd", "Sabcd", "gaaaa", "ws9",
-                           "PabcTabcd", "i" + ac.CHARSET[30] + "b"]))
+                           "PabcTabcd", "i" + ac.CHARSET[30] + "b",
+                           "wb" + ac.encode_pos_vel5(xy(), (-2.9, 0.1)) + "sL"]))
     if kind == 7:  # cut, too long, empty, unknown header
         text = sm.encode_say([sm.Players(((3, xy()), (14, xy())))])
         return str(rng.choice([text[:int(rng.integers(0, 7))], text + "sa" + "x" * int(rng.integers(1, 4)), "",

@@ -42,6 +42,7 @@ _STAMINA_MAX = sm._STAMINA_MAX  # the stamina item's scale (say_messages')
 _INF = np.inf
 _NAN = np.nan
 _B, _P, _Q, _R, _S = ord("B"), ord("P"), ord("Q"), ord("R"), ord("s")
+_BALL, _W = ord("b"), ord("w")
 _RAD2DEG = 180.0 / math.pi  # CPython's math.degrees factor
 
 
@@ -131,7 +132,7 @@ def _put(k, index, x, y, vx, vy, right, oi, op, ov, m):
 def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
     """decode_say + heard_objects of the text buf[:n] into row m of the tables (index, global pos, vel).
 
-    Reads the items P, Q, R, B and s (what the scripted teams say); returns the number of
+    Reads the items P, Q, R, B, b, w and s (what the scripted teams say); returns the number of
     objects, or -1 when the text holds another item (the caller decodes it in Python). As
     decode_say, an empty or too long text gives nothing and a cut or bad item ends the text.
     """
@@ -146,8 +147,12 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             length = 1 + 3 * npl
         elif h == _B:
             length = 10
+        elif h == _BALL:
+            length = 6
         elif h == _S:
             length = 2
+        elif h == _W:
+            length = 1
         else:
             return -1
         if i + length > n:
@@ -155,7 +160,7 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
         for c in range(i + 1, i + length):
             if lut[buf[c]] < 0:
                 return k  # a character outside the alphabet
-        if h == _B:
+        if h == _B or h == _BALL:
             bits = _decode_int(buf, i + 1, 5, lut) & 0x7FFFFFFF
             p = bits >> 12
             bx = ((p >> 9) & 0x3FF) * (105.0 / 1023.0) - 52.5
@@ -165,6 +170,10 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             vy = (sy & 0x1F) * (vmax / 31.0)
             vx = -vx if sx & 0x20 else vx
             vy = -vy if sy & 0x20 else vy
+            k = _put(k, 0, bx, by, vx, vy, right, oi, op, ov, m)
+            if h == _BALL:
+                i += length
+                continue
             v = _decode_int(buf, i + 6, 4, lut)
             v //= 180  # the body
             dy = v % 69
@@ -172,9 +181,8 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             dx = v % 106
             v //= 106
             u = v % 22 + 1
-            k = _put(k, 0, bx, by, vx, vy, right, oi, op, ov, m)
             k = _put(k, _player_index(u, right), dx * 1.0 - 52.5, dy * 1.0 - 34.0, _NAN, _NAN, right, oi, op, ov, m)
-        elif h != _S:
+        elif h != _S and h != _W:
             v = _decode_int(buf, i + 1, 3 * npl, lut)
             for q in range(npl - 1, -1, -1):  # the most significant player first: unum - 1, x, y
                 w = v
@@ -214,8 +222,31 @@ def _norm_deg(deg):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, stamina,
-             ball_decay, last_said, chars, buf, m, score, taken, players):
-    """Talk._message of speaker row r into buf[m]: the text's length (0: no say); score/taken/players scratch."""
+             wait, ball_decay, last_said, chars, buf, m, score, taken, players):
+    """Talk._message of speaker row r into buf[m]: the text's length (0: no say); score/taken/players scratch.
+
+    ``wait``: the text starts with the wait request ``w``; the items after it have 9 characters.
+    """
+    o = 0
+    if wait:
+        buf[m, 0] = _W
+        o = 1
+    n = o + _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, ball_decay,
+                  last_said, chars, buf, m, o, score, taken, players)
+    if 0 < n <= 8:  # the stamina item fits: 's' + encode_percentage
+        rate = stamina / _STAMINA_MAX
+        if -1e-6 <= rate <= 1.000001:
+            buf[m, n] = _S
+            buf[m, n + 1] = chars[min(int(np.rint(rate * 73.0)), 73)]
+            n += 2
+    return n
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, ball_decay,
+          last_said, chars, buf, m, o, score, taken, players):
+    """The ball / players item of Talk._message into buf[m, o:]: its length (0: none); last_said updated."""
+    room = 10 - o
     me = r + 1
     side = r // 11
     right = side == 1
@@ -265,13 +296,23 @@ def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok
     if with_ball and not pair:
         npl = 0
     s = -1.0 if right else 1.0
-    if with_ball:
+    if with_ball and (npl == 0 or room >= 10):  # the ball alone, or with a player if B fits
         if counts[2, r, 0] <= 1:
             bvx, bvy = tvel[r, 0, 0], tvel[r, 0, 1]
         else:
             bvx, bvy = 0.0, 0.0
         nbx, nby = (bx + bvx) * s, (by + bvy) * s
         vx, vy = bvx * ball_decay * s, bvy * ball_decay * s
+        if room < 10:  # b: the ball alone (helios-base's BallMessage when B does not fit)
+            p19 = _pos19(nbx, nby)
+            s6x, s6y = _speed6(vx, _VMAX), _speed6(vy, _VMAX)
+            if p19 < 0 or s6x < 0 or s6y < 0:
+                return 0
+            buf[m, o] = _BALL
+            if not _encode_int((p19 << 12) | (s6x << 6) | s6y, 5, buf, m, o + 1, chars):
+                return 0
+            last_said[side, 0] = cycle
+            return 6
         who = players[0] if npl > 0 else me
         if who == me:
             qx, qy = pos[me, 0] + vel[me, 0], pos[me, 1] + vel[me, 1]
@@ -301,6 +342,7 @@ def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok
         last_said[side, 0] = cycle
         last_said[side, who] = cycle
     elif npl > 0:
+        npl = min(npl, 3 if room >= 10 else (2 if room >= 7 else 1))  # R, Q, P as they fit
         value = 0
         for q in range(npl):  # the first player is the most significant
             i = players[q]
@@ -317,16 +359,10 @@ def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok
             if dy < 0 or dx < 0:
                 return 0
             value = ((value * 22 + (num - 1)) * 168 + dx) * 109 + dy
-        buf[m, 0] = _P if npl == 1 else (_Q if npl == 2 else _R)
-        if not _encode_int(value, 3 * npl, buf, m, 1, chars):
+        buf[m, o] = _P if npl == 1 else (_Q if npl == 2 else _R)
+        if not _encode_int(value, 3 * npl, buf, m, o + 1, chars):
             return 0
         n = 1 + 3 * npl
-        if n <= 8:  # the stamina item fits: 's' + encode_percentage
-            rate = stamina / _STAMINA_MAX
-            if -1e-6 <= rate <= 1.000001:
-                buf[m, n] = _S
-                buf[m, n + 1] = chars[min(int(np.rint(rate * 73.0)), 73)]
-                n += 2
         for q in range(npl):
             last_said[side, players[q]] = cycle
         return n
@@ -336,10 +372,12 @@ def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, cycle, play_on, ball_changed,
+def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait, cycle, play_on, ball_changed,
                 kick_area, ball_decay, last_said, prev_vel, prev_valid, chars, lut,
                 spk, buf, lengths, attention, oi, op, ov, ocount):
     """Talk.decide for both teams: the says (spk[:n], buf/lengths), attention (23,); returns n.
+
+    ``wait`` (23,) bool: the players whose say starts with a wait request (they speak in any case).
 
     Updates ``last_said`` (2, 23), ``prev_vel`` (22, 2) and ``prev_valid`` (22,) in place, as the
     reference does, and decodes each say into the tables ``oi``/``op``/``ov``/``ocount``
@@ -403,10 +441,11 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, cycle
     taken = np.empty(23, dtype=np.bool_)
     players = np.empty(3, dtype=np.int64)
     for r in range(22):
-        if not (should[r] or r + 1 == senders[0] or r + 1 == senders[1]):
+        if not (should[r] or wait[r + 1] or r + 1 == senders[0] or r + 1 == senders[1]):
             continue
         length = _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok[r], changed[r],
-                          should[r], stamina[r + 1], ball_decay, last_said, chars, buf, n, score, taken, players)
+                          should[r], stamina[r + 1], wait[r + 1], ball_decay, last_said, chars, buf, n, score, taken,
+                          players)
         if length > 0:
             spk[n] = r + 1
             lengths[n] = length

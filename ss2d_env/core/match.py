@@ -43,6 +43,7 @@ from .stamina import recover_all, update_stamina
 from .teams.decide_kernel import side_frames
 from .teams.looking import DirCounts
 from .teams.scripted import STYLES, ScriptedTeam, TeamPair
+from .teams.talk import wait_behaviour, wait_requests
 from .tracker import Tracker
 
 __all__ = ["MatchConfig", "Match", "DecisionHook", "object_names", "SENSOR_MODES", "sense_and_track"]
@@ -179,6 +180,7 @@ class Match:
         # hearing: its own random stream (the server's pick among several speakers), drawn whether or not
         # communication is on, so that the game itself does not depend on the switch
         self.audio = AudioChannel(p, np.random.default_rng(int(self.rng.integers(2**63))))
+        self.wait_requests: np.ndarray | None = None  # (23,) bool: who said a wait request this cycle (None: nobody)
         self._prev_ball_vel = np.zeros(2)
         self.self_estimate = np.full((N_OBJECTS, 2), np.nan)  # localised own positions (option)
         self.saw = np.zeros(N_OBJECTS, dtype=bool)
@@ -255,10 +257,7 @@ class Match:
         restart, taker = None, None
         if set_play and ref.restart_side is not None:
             restart = ref.restart_side
-            if ref.play_mode.startswith("free_kick") and ref.goalie_free_kick:
-                taker = 0
-            else:
-                taker = int(np.argmin(np.hypot(*(mates[restart, 1:] - ball[restart]).T))) + 1
+            taker = _set_play_taker(ref, mates[restart], ball[restart])
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
                                      restart_side=restart, taker=taker,
                                      taker_may_kick=ref.may_take())
@@ -530,10 +529,39 @@ class Match:
         self._prev_ball_vel = f.vel[BALL].copy()
         if self.config.communication:
             # after the sees, as librcsc applies hearing: last cycle's says heard, this cycle's said
+            self.wait_requests = self._wait_flags()
             self.audio.step(self.tracker, self.referee.cycle, self.referee.play_mode == "play_on", f.pos, f.vel,
-                            f.body, self.energy.stamina, changed)
+                            f.body, self.energy.stamina, changed, wait=self.wait_requests)
         if self.hook is not None:
             self.hook.after_sense(self)
+
+    def _wait_flags(self) -> np.ndarray | None:
+        """helios-base's wait requests (23,) bool of the kicking team in its own set play, else None.
+
+        The scripted team's formation targets (``TeamPair.targets``, its frame) are its players'
+        set-play spots; the taker (as :meth:`step` chooses it) and the goalie do not ask to wait
+        (``teams.talk.wait_requests``). Computed only in set plays: play_on costs one test.
+        """
+        ref = self.referee
+        side = ref.restart_side
+        if side is None or not ref.set_play():
+            return None
+        f = self.field
+        sign = _SIDE_SIGN
+        ball = f.pos[BALL][None, :] * sign[:, 0]
+        behaviour = wait_behaviour(ref.play_mode, ball[side])
+        if behaviour is None:
+            return None
+        mates = f.pos[1:].reshape(2, 11, 2) * sign
+        target = self.pair.targets(ball, mates[::-1], f.vel[BALL][None, :] * sign[:, 0])[side]
+        movers = np.ones(11, dtype=bool)
+        movers[[0, _set_play_taker(ref, mates[side], ball[side])]] = False
+        rows = slice(1 + 11 * side, 12 + 11 * side)
+        flags = np.zeros(N_OBJECTS, dtype=bool)
+        flags[rows] = wait_requests(behaviour, mates[side], f.vel[rows] * sign[side], self.types.player_decay[rows],
+                                    target, ball[side], self.energy.stamina[rows], self.energy.capacity[rows],
+                                    self.params.stamina_max, movers)
+        return flags
 
     # ------------------------------------------------------------------ views
     def sense_body(self, index: int) -> dict:
@@ -589,6 +617,16 @@ def sense_and_track(params: ServerParams, sensor_rng: np.random.Generator, track
         est_all[obs], ok_all[obs] = est, ok
     tracker.update(batch, self_pos, vel[obs], face)
     return batch, est_all, ok_all
+
+
+def _set_play_taker(ref: Referee, mates: np.ndarray, ball: np.ndarray) -> int:
+    """The kicking team's set-play taker (0..10): the goalie after its catch, else the field player nearest the ball.
+
+    ``mates`` (11, 2) and ``ball`` (2,) [m] in the kicking team's frame.
+    """
+    if ref.play_mode.startswith("free_kick") and ref.goalie_free_kick:
+        return 0
+    return int(np.argmin(np.hypot(*(mates[1:] - ball).T))) + 1
 
 
 _KICK, _DASH, _TURN, _TN, _CATCH, _CV = (COMMAND_COUNTERS.index(n) for n in

@@ -22,6 +22,11 @@ tracker slots, ``core.tracker``):
   gets the speaker's stamina (``s``) appended when there is room.
 - **Attention** (``attentionto``): the teammate nearest the ball when it is within 20 m of it
   and 45 m of the listener, else the current sender, else off.
+- **Wait requests** (``w``): during its own team's set play a player that is not the kicker and
+  is still far from its set-play spot (or tired) says ``w`` first (:func:`wait_requests`, the
+  caller's flags); it then speaks even when it is not the sender, and the rest of the message
+  has 9 characters: a ball alone is ``b`` (ball, 6 characters), a ball and a player or three
+  players do not fit (``B``, ``R`` are 10) and give ``P`` / ``Q``, then ``s`` when there is room.
 
 Both teams are decided together, vectorised over the 22 players. Frames: inputs in the global
 frame (metres, m/cycle, radians); the messages are written in the speaker's team frame (the right
@@ -42,7 +47,7 @@ from .. import audio_kernels as ak
 from .. import say_messages as sm
 from ..constants import COUNT_MAX
 
-__all__ = ["Talk", "talk_priorities", "talk_tables", "velocity_changed"]
+__all__ = ["Talk", "talk_priorities", "talk_tables", "velocity_changed", "wait_behaviour", "wait_requests"]
 
 _VARIANCE = 30.0  # [m] helios-base's distance_rate variance
 _Y_RATE = 0.5
@@ -55,6 +60,77 @@ _SELF_K = _ROWS % 11  # each player's column among its teammates
 _NOT_SELF = np.arange(11)[None, :] != _SELF_K[:, None]
 _OPP_COLS = (1 + 11 * (1 - _SIDE))[:, None] + np.arange(11)[None, :]  # (22, 11) the opponents' object indices
 _OPP_REACH = 2.0  # [m] an opponent this near the ball reaches it within about a cycle
+_PENALTY_LINE_X = 52.5 - 16.5  # [m] rcssserver's penalty area line (pitch half length - penalty_area_length)
+_PENALTY_HALF_WIDTH = 40.32 / 2.0  # [m] half of penalty_area_width
+_NO_WAIT = np.zeros(23, dtype=bool)
+
+
+def wait_behaviour(play_mode: str, ball_own) -> str | None:
+    """The helios-base set-play behaviour the *kicking* team's field players run (``Bhv_SetPlay``), or None.
+
+    ``play_mode`` is rcssserver's name (``kick_in_l``, ``foul_charge_r``, ...; the caller knows
+    which side kicks); ``ball_own`` (2,) the ball [m] in the kicking team's frame. kick_in and
+    corner_kick -> ``"kick_in"`` (``Bhv_SetPlayKickIn``), goal_kick, free_kick (a goalie's
+    catch too) and indirect_free_kick -> themselves; a foul (foul_charge / foul_push) is the
+    fouled side's ``"indirect_free_kick"`` when the ball is within 1 m of either penalty area,
+    else its ``"free_kick"``. Kick-offs and the other modes: None (no wait request).
+    """
+    kind = play_mode.rsplit("_", 1)[0]
+    if kind in ("kick_in", "corner_kick"):
+        return "kick_in"
+    if kind in ("goal_kick", "free_kick", "indirect_free_kick"):
+        return kind
+    if kind in ("foul_charge", "foul_push"):
+        x, y = float(ball_own[0]), float(ball_own[1])
+        near_box = abs(y) < _PENALTY_HALF_WIDTH + 1.0 and (x < -_PENALTY_LINE_X + 1.0 or x > _PENALTY_LINE_X - 1.0)
+        return "indirect_free_kick" if near_box else "free_kick"
+    return None
+
+
+def wait_requests(behaviour: str, pos, vel, decay, target, ball, stamina, capacity, stamina_max: float,
+                  movers) -> np.ndarray:
+    """Which players of the kicking team say helios-base's wait request ``w`` this cycle: (N,) bool.
+
+    helios-base's ``doMove`` of its set-play behaviours (``wait_behaviour``), for the players
+    that move to their set-play spot (``movers``: not the kicker, not the goalie). A player
+    says ``w`` when it is far from its ``target`` or tired — ``stamina < 0.7 * stamina_max`` —
+    and its stamina capacity is not empty (librcsc: ``0 <= capacity <= 1e-5`` is empty). Far,
+    with ``b`` = the ball's distance to the target:
+
+    - ``kick_in`` (kick-ins and corners): the inertia final point ``pos + vel / (1 - decay)``
+      (librcsc ``inertia_final_point``) is farther than ``0.2 b + 6`` from the target;
+    - ``goal_kick``: ``pos`` is farther than ``0.2 b + 6``;
+    - ``free_kick``: farther than ``max(0.2 b, thr) + 6``, ``thr = max(0.07 * ball distance, 1)``;
+    - ``indirect_free_kick``: as free_kick with ``thr >= 0.5``, and only for targets beyond x = 36.
+
+    Args:
+        behaviour: one of the four names above.
+        pos, vel, target: (N, 2) positions [m], velocities [m/cycle], set-play targets [m], all in
+            the kicking team's frame (it attacks +x); ball: (2,) [m] in that frame.
+        decay: (N,) the players' ``player_decay``; stamina, capacity: (N,) their stamina and
+            stamina capacity; stamina_max: the server's; movers: (N,) bool.
+    Left out: helios-base's moves away from a near opponent (its kick-in buffer is then 10 m),
+    the free kick's offside-line cap and the goal kick's target shift.
+    """
+    pos, vel, target = (np.asarray(a, dtype=np.float64) for a in (pos, vel, target))
+    ball = np.asarray(ball, dtype=np.float64)
+    if behaviour not in ("kick_in", "goal_kick", "free_kick", "indirect_free_kick"):
+        raise ValueError(f"wait_requests: unknown set-play behaviour {behaviour!r}; known kick_in, goal_kick, "
+                         f"free_kick, indirect_free_kick")
+    to_target = np.hypot(ball[0] - target[:, 0], ball[1] - target[:, 1]) * 0.2
+    if behaviour == "kick_in":
+        final = pos + vel / (1.0 - np.asarray(decay, dtype=np.float64))[:, None]
+        far = np.hypot(*(final - target).T) > to_target + 6.0
+    elif behaviour == "goal_kick":
+        far = np.hypot(*(pos - target).T) > to_target + 6.0
+    else:
+        thr = np.maximum(np.hypot(*(ball - pos).T) * 0.07, 1.0 if behaviour == "free_kick" else 0.5)
+        far = np.hypot(*(pos - target).T) > np.maximum(to_target, thr) + 6.0
+    want = far | (np.asarray(stamina) < 0.7 * stamina_max)
+    if behaviour == "indirect_free_kick":
+        want &= target[:, 0] > 36.0
+    capacity = np.asarray(capacity)
+    return np.asarray(movers, dtype=bool) & want & ~((capacity <= 1e-5) & (capacity >= 0.0))
 
 
 def talk_priorities(cycle: int, last_said: np.ndarray, known: np.ndarray, count: np.ndarray, pos: np.ndarray,
@@ -103,20 +179,25 @@ class Talk:
         return 1 + 11 * side + unums[cycle % len(unums)] - 1
 
     def decide(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
-               ball_changed: bool, stamina: np.ndarray) -> tuple[list[tuple[int, str]], np.ndarray]:
+               ball_changed: bool, stamina: np.ndarray, wait: np.ndarray | None = None
+               ) -> tuple[list[tuple[int, str]], np.ndarray]:
         """This cycle's says ``[(speaker object index, text)]`` and attention targets (23,) (object index or -1).
 
         ``tracker`` holds the 22 players' slots (row = object index - 1); ``pos``/``vel``/``body``
         the true state (23, ...) for each speaker's own next position and body; ``ball_changed``
-        whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina.
-        Compiled (``core.audio_kernels``) unless the kernels are off; the same says either way.
+        whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina;
+        ``wait`` (23,) bool the players that say a wait request first (:func:`wait_requests`;
+        None: nobody). Compiled (``core.audio_kernels``) unless the kernels are off; the same
+        says either way.
         """
+        wait = _wait_flags(wait)
         if ak.ENABLED and hasattr(tracker, "state"):  # a core.tracker.Tracker (else any object with its arrays)
-            return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)[:2]
-        return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina)
+            return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait=wait)[:2]
+        return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait)
 
     def decide_tables(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
-                      ball_changed: bool, stamina: np.ndarray, out: tuple | None = None):
+                      ball_changed: bool, stamina: np.ndarray, out: tuple | None = None,
+                      wait: np.ndarray | None = None):
         """:meth:`decide` by the compiled kernel, with the says decoded: ``(says, attention, tables)``.
 
         ``tables`` = (speakers (22,), M the number of says, object indices (22, 10), global
@@ -136,8 +217,8 @@ class Talk:
             raise ValueError(f"the talk needs the 22 players' tracker slots (22, 23, 2) and the true state (23, ...), "
                              f"got {st.pos.shape}, pos {pos.shape}, vel {vel.shape}, body {body.shape}, "
                              f"stamina {stamina.shape}")
-        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, int(cycle),
-                           bool(play_on), bool(ball_changed),
+        n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, _wait_flags(wait),
+                           int(cycle), bool(play_on), bool(ball_changed),
                            self._kick_area, self.params.ball_decay, self.last_said, self._prev_ball_vel,
                            self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT, spk, buf, lengths, attention, oi, op, ov, count)
         raw = buf.tobytes().decode("latin-1")
@@ -146,7 +227,7 @@ class Talk:
         return says, attention, (spk, n, oi, op, ov, count, buf, lengths)
 
     def _decide_reference(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray,
-                          body: np.ndarray, ball_changed: bool, stamina: np.ndarray
+                          body: np.ndarray, ball_changed: bool, stamina: np.ndarray, wait: np.ndarray = _NO_WAIT
                           ) -> tuple[list[tuple[int, str]], np.ndarray]:
         tpos = tracker.pos  # (22, 23, 2) believed
         tcnt = tracker.counts[1]  # seen_pos_count (22, 23)
@@ -181,13 +262,13 @@ class Talk:
         contested = opp_min <= np.minimum(dself, others) + 1.0
         should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (changed | (opp_near & ball_fast)))
                             | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (contested | changed)))
-        speak = should.copy()
+        speak = should | wait[1:]  # helios-base: a queued wait request makes the player speak
         senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
         speak[np.array(senders) - 1] = True
         says = []
         for r in np.nonzero(speak)[0]:
             text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), bool(changed[r]),
-                                 float(stamina[r + 1]), should_say_ball=bool(should[r]))
+                                 float(stamina[r + 1]), should_say_ball=bool(should[r]), wait=bool(wait[r + 1]))
             if text:
                 says.append((int(r) + 1, text))
         # attention: the teammate nearest the ball (known for < 5 cycles) if it is within 20 m of
@@ -204,7 +285,7 @@ class Talk:
         return says, attention
 
     def _message(self, cycle: int, me: int, tracker, pos, vel, body, ball_ok: bool, ball_changed: bool,
-                 stamina: float, *, should_say_ball: bool = False) -> str:
+                 stamina: float, *, should_say_ball: bool = False, wait: bool = False) -> str:
         p = self.params
         row, side = me - 1, (me - 1) // 11
         last = self.last_said[side]
@@ -244,23 +325,31 @@ class Talk:
         def number(i):  # the speaker's numbering: 1..11 its team, 12..22 the other
             return (i - 1) % 11 + 1 + (0 if (i - 1) // 11 == side else 11)
 
-        if with_ball:
+        head = "w" if wait else ""  # the wait request is queued first: 9 characters are left
+        room = sm.SAY_MSG_SIZE - len(head)
+        if with_ball and (not players or room >= 10):  # the ball alone, or with a player if B fits
             bvel = tracker.vel[row, 0] if tracker.counts[2, row, 0] <= 1 else np.zeros(2)
             b_next = ((float(bpos[0, 0]) + float(bvel[0])) * s, (float(bpos[0, 1]) + float(bvel[1])) * s)
             b_vel = (float(bvel[0]) * p.ball_decay * s, float(bvel[1]) * p.ball_decay * s)
-            who = players[0] if players else me
-            bd = math.degrees(float(body[who] if who == me else tracker.body[row, who]))
-            items = [sm.BallPlayer(b_next, b_vel, number(who), nxt(who), _norm(bd + (0.0 if side == 0 else 180.0)))]
-            told = [0, who]
-        elif players:
+            if room >= 10:
+                who = players[0] if players else me
+                bd = math.degrees(float(body[who] if who == me else tracker.body[row, who]))
+                items = [sm.BallPlayer(b_next, b_vel, number(who), nxt(who),
+                                       _norm(bd + (0.0 if side == 0 else 180.0)))]
+                told = [0, who]
+            else:  # helios-base: BallMessage when BallPlayerMessage does not fit
+                items, told = [sm.Ball(b_next, b_vel)], [0]
+        elif players:  # helios-base: R, Q, P as they fit (a ball + player pair that does not fit: P)
+            players = players[:3 if room >= 10 else (2 if room >= 7 else 1)]
             items = [sm.Players(tuple((number(i), nxt(i)) for i in players))]
             told = players
         else:
-            return ""
-        text = _encode(items)
+            items, told = [], []
+        body_text = _encode(items, max_len=room) if items else ""
+        text = head + body_text
         if text and sm.SAY_MSG_SIZE - len(text) >= 2:  # items are written one after another: append it
             text += _encode([sm.Stamina(stamina / p.stamina_max, stamina)], max_len=sm.SAY_MSG_SIZE - len(text))
-        if text:
+        if body_text:
             last[told] = cycle
         return text
 
@@ -281,6 +370,16 @@ def velocity_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndar
     turn = np.degrees(np.arctan2(cur[:, 1], cur[:, 0]) - np.arctan2(prev[:, 1], prev[:, 0]))
     turn = np.abs((turn + 180.0) % 360.0 - 180.0)
     return (cs > ps + 0.1) | ((ps > 0.5) & (cs < ps * decay * 0.5)) | ((ps > 0.5) & (cs > 0.0) & (turn > 20.0))
+
+
+def _wait_flags(wait) -> np.ndarray:
+    """The (23,) bool wait-request flags (None: nobody); a clear error for another shape."""
+    if wait is None:
+        return _NO_WAIT
+    flags = np.ascontiguousarray(wait, dtype=np.bool_)
+    if flags.shape != (23,):
+        raise ValueError(f"wait must be (23,) bool flags per object index, got shape {flags.shape}")
+    return flags
 
 
 def _norm(deg: float) -> float:
