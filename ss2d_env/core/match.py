@@ -547,11 +547,11 @@ class Match:
         if side is None or not ref.set_play():
             return None
         f = self.field
-        sign = _SIDE_SIGN
-        ball = f.pos[BALL][None, :] * sign[:, 0]
-        behaviour = wait_behaviour(ref.play_mode, ball[side])
+        behaviour = wait_behaviour(ref.play_mode, f.pos[BALL] * (1.0 - 2.0 * side))
         if behaviour is None:
             return None
+        sign = _SIDE_SIGN
+        ball = f.pos[BALL][None, :] * sign[:, 0]
         mates = f.pos[1:].reshape(2, 11, 2) * sign
         target = self.pair.targets(ball, mates[::-1], f.vel[BALL][None, :] * sign[:, 0])[side]
         movers = np.ones(11, dtype=bool)
