@@ -11,7 +11,8 @@ from ss2d_env.core.commands import dash_effect
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.core.params import ServerParams
 
-pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is off: the match runs commands.dash_effect")
+# the kernel runs as plain Python without numba (mutation runs): the formula test runs either way
+needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="whole games need the compiled kernels")
 
 
 def _compiled(p, body, power, dirs, effort, dpr, stamina, extra, y, side):
@@ -47,6 +48,7 @@ def test_random_dashes_agree_with_the_numpy_formula(overrides):
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
 
 
+@needs_numba
 def test_a_match_dashes_as_with_the_numpy_formula(monkeypatch):
     """Two short games, the compiled dash and the numpy one: the same game to the last bits."""
     import ss2d_env.core.match as match_module

@@ -103,7 +103,7 @@ def _match_at(seed: int, cycles: int) -> Match:
 
 
 @pytest.mark.parametrize("seed", range(6))
-def test_the_compiled_body_commands_equal_the_numpy_ones(seed):
+def test_the_compiled_body_commands_equal_the_numpy_ones(seed, monkeypatch):
     m = _match_at(seed % 2, 40)
     rng = np.random.default_rng(seed)
     kind = rng.choice([NONE, DASH, TURN, KICK, CATCH, TACKLE], N_OBJECTS).astype(np.int8)
@@ -114,6 +114,12 @@ def test_the_compiled_body_commands_equal_the_numpy_ones(seed):
     m.tackle_left = rng.integers(0, 3, N_OBJECTS) * (rng.random(N_OBJECTS) < 0.3)
     m.energy.stamina = rng.uniform(0.0, 8000.0, N_OBJECTS)
     m.energy.stamina[:4] = rng.uniform(0.0, 20.0, 4)  # the consumption capped by stamina + extra
+    m.field.pos[BALL] = rng.uniform(-30.0, 30.0, 2)  # off the centre spot: the distances to it
+    m.field.pos[1:] = rng.uniform(-50.0, 50.0, (22, 2))
+    if seed % 2:  # both halves of the field, different slowness on top per side
+        m._dash_rules = m._dash_rules[:7] + (1.25, 0.8) + m._dash_rules[9:]
+        monkeypatch.setattr(m, "params", ServerParams(slowness_on_top_for_left_team=1.25,
+                                                      slowness_on_top_for_right_team=0.8))
     other = copy.deepcopy(m)
     m.rng = np.random.default_rng(7)
     other.rng = np.random.default_rng(7)
@@ -227,3 +233,42 @@ def test_update_stamina_dispatches_one_length_arrays_to_the_kernel(monkeypatch):
     monkeypatch.setattr(stamina_module, "KERNELS", False)
     update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
     assert calls == [8]  # numba off: the numpy path
+
+
+def test_a_move_grazing_a_post_is_caught_by_the_box_test():
+    """An object heading straight at a post, ending 5 mm inside the contact distance, bounces off it.
+
+    The box test's 0.01 m margin matters here: without it the move would not reach the exact rule.
+    """
+    f = Field(P)
+    f.pos[:] = np.arange(N_OBJECTS)[:, None] * np.array([2.0, 0.0]) - np.array([40.0, 25.0])
+    f.vel[:] = 0.0
+    f.rand[:] = 0.0
+    hx, hy = goal_post_centres(P)[3]
+    contact = 0.06 + f.size[3]
+    speed = 0.8
+    f.pos[3] = (hx - contact - speed + 0.005, hy)  # moving +x by 0.8 ends 5 mm past contact
+    f.vel[3] = (speed, 0.0)
+    g = copy.deepcopy(f)
+    g.space = f.space
+    f._step_compiled(np.zeros((N_OBJECTS, 2)), np.random.default_rng(0), True, -1)
+    g._step_numpy(np.zeros((N_OBJECTS, 2)), np.random.default_rng(0), True, -1)
+    assert f.post_collided[3] and g.post_collided[3]
+    assert f.pos[3, 0] < hx - contact + 1e-9  # stopped at the post, not through it
+    np.testing.assert_allclose(f.pos, g.pos, rtol=0, atol=1e-12)
+
+
+def test_the_goalie_holding_the_ball_does_not_collide_with_it():
+    f = Field(P)
+    f.pos[:] = np.arange(N_OBJECTS)[:, None] * np.array([2.0, 0.0]) - np.array([40.0, 25.0])
+    f.vel[:] = 0.0
+    f.rand[:] = 0.0
+    f.pos[1] = (-50.0, 0.0)
+    f.pos[BALL] = (-49.8, 0.0)  # 0.2 m: overlapping (sizes 0.3 + 0.085)
+    held = copy.deepcopy(f)
+    held.space = f.space
+    f._step_compiled(np.zeros((N_OBJECTS, 2)), np.random.default_rng(0), True, -1)
+    held._step_compiled(np.zeros((N_OBJECTS, 2)), np.random.default_rng(0), True, 1)
+    assert f.collided[1] and f.ball_collided[1]
+    assert not held.collided[1] and not held.collided[BALL]
+    np.testing.assert_array_equal(held.pos[[BALL, 1]], [[-49.8, 0.0], [-50.0, 0.0]])
