@@ -204,3 +204,48 @@ def test_ray_backend_without_ray_is_a_clear_error(tmp_path):
         pytest.skip("ray is installed: the error path does not apply")
     with pytest.raises(ImportError, match="pip install"):
         generate(1, tmp_path, cycles=10, backend="ray", progress=False)
+
+
+def test_a_game_with_wait_requests_replays_bit_exact(tmp_path):
+    """Seed 3's first 260 cycles hold set plays whose movers say helios-base's wait request ``w``.
+
+    The replay cannot recompute who asked to wait (stamina and capacity are not recorded): the
+    episode keeps the flags, and the replayed world models equal the live ones to the bit.
+    """
+    cfg = MatchConfig(max_cycles=260)
+    ep = record_game(cfg, seed=3)
+    assert ep.arrays["wait_requests"].sum() > 10  # the case this test is about
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, ep)
+    back = read_episode(path)
+    np.testing.assert_array_equal(back.arrays["wait_requests"], ep.arrays["wait_requests"])
+    assert check_episode(path)["cycles"] == 260
+    live = Match(cfg, seed=3)
+    rep = replay_observations(back, list(range(1, 23)))
+    for t in range(1, 261):
+        live.step()
+        np.testing.assert_array_equal(rep["pos"][t], live.tracker.pos, err_msg=f"cycle {t}")
+        np.testing.assert_array_equal(rep["counts"][t], live.tracker.counts, err_msg=f"cycle {t}")
+
+
+def test_an_episode_without_wait_requests_still_reads(tmp_path):
+    """Episodes written before the wait requests lack the array: read, and replayed without them."""
+    ep = record_game(MatchConfig(max_cycles=30), seed=1)
+    del ep.arrays["wait_requests"]
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, ep)
+    assert "wait_requests" not in read_episode(path).arrays
+    assert check_episode(path)["cycles"] == 30
+    rep = replay_observations(read_episode(path), [5])
+    assert rep["pos"].shape == (31, 1, 23, 2)
+
+
+def test_a_wait_requests_array_of_the_wrong_shape_is_refused(tmp_path):
+    ep = record_game(MatchConfig(max_cycles=30), seed=1)
+    ep.arrays["wait_requests"] = ep.arrays["wait_requests"][:10]
+    path = tmp_path / "game_00000.npz"
+    write_episode(path, ep)
+    with pytest.raises(ValueError, match="wait_requests"):
+        read_episode(path)
+    with pytest.raises(ValueError, match="wait_requests"):
+        check_episode(path)

@@ -54,7 +54,8 @@ def record_inputs(seed: int, cycles: int = CYCLES) -> dict[str, np.ndarray]:
     rec: dict[str, list] = {k: [] for k in (*_STATE, *_SCALARS, *_TRUE)}
     orig = m.audio.step
 
-    def spy(tracker, cycle, play_on, pos, vel, body, stamina, ball_changed, choices=None):
+    def spy(tracker, cycle, play_on, pos, vel, body, stamina, ball_changed, choices=None, wait=None):
+        # the wait requests (set plays) are passed on but not recorded: the replay below hears without them
         for k, v in zip(_STATE, tracker.state, strict=True):
             rec[k].append(np.array(v, copy=True))
         rec["cycle"].append(cycle)
@@ -62,7 +63,7 @@ def record_inputs(seed: int, cycles: int = CYCLES) -> dict[str, np.ndarray]:
         rec["ball_changed"].append(ball_changed)
         for k, v in zip(_TRUE, (pos, vel, body, stamina), strict=True):
             rec[k].append(np.array(v, dtype=np.float64, copy=True))
-        return orig(tracker, cycle, play_on, pos, vel, body, stamina, ball_changed, choices)
+        return orig(tracker, cycle, play_on, pos, vel, body, stamina, ball_changed, choices, wait=wait)
 
     m.audio.step = spy
     while not m.done:

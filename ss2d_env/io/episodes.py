@@ -49,6 +49,9 @@ _ARRAYS = {"pos": (23, 2), "vel": (23, 2), "body": (23,), "neck": (23,), "view_w
 # present when the game was played with communication (meta "communication": true): whom each
 # listener heard each cycle (object index of the speaker, -1 none), so the replay hears the same
 _HEARING_ARRAYS = {"heard_speaker": (23,)}
+# optional (checked when present): who said helios-base's wait request each cycle (games recorded
+# before the wait requests existed have none, and were played without them: replayed without)
+_OPTIONAL_ARRAYS = {"wait_requests": (23,)}
 _FINITE = ("pos", "vel", "body", "neck", "focus")  # float arrays that must hold no NaN or inf
 _SIDECAR_KEYS = {"format": str, "version": int, "cycles": int, "sensor_seed": int, "params": dict}
 _HASH_KEY = "npz_sha256"  # written by write_episode, checked and dropped by read_episode
@@ -86,6 +89,7 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
     talk = match.config.communication
     if talk:
         rec["heard_speaker"] = np.full(shape, -1, np.int8)
+        rec["wait_requests"] = np.zeros(shape, bool)
 
     def snap(t: int) -> None:
         f = match.field
@@ -97,6 +101,8 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
         rec["score"][t] = match.referee.score
         if talk:
             rec["heard_speaker"][t] = match.audio.heard_speaker
+            if match.wait_requests is not None:
+                rec["wait_requests"][t] = match.wait_requests
 
     snap(0)
     for t in range(1, t_total + 1):
@@ -195,6 +201,7 @@ def _check_shapes(path: Path, meta: dict, shapes: dict) -> None:
     expected = dict(_ARRAYS)
     if meta.get("communication"):
         expected.update(_HEARING_ARRAYS)
+    expected.update({k: v for k, v in _OPTIONAL_ARRAYS.items() if k in shapes})
     for name, tail in expected.items():
         if name not in shapes:
             raise ValueError(f"{path}: episode lacks the array {name!r}"
@@ -257,7 +264,7 @@ def check_episode(path: str | os.PathLike[str]) -> dict:
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as zf:
             members = set(zf.namelist())
-            for name in (*_ARRAYS, *_HEARING_ARRAYS):
+            for name in (*_ARRAYS, *_HEARING_ARRAYS, *_OPTIONAL_ARRAYS):
                 if f"{name}.npy" in members:
                     with zf.open(f"{name}.npy") as fh:
                         version = np.lib.format.read_magic(fh)
@@ -325,9 +332,11 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
                         self_localization=bool(meta.get("self_localization", False)))
         if audio is not None:
             changed = ball_velocity_changed(prev_ball_vel, a["vel"][t, 0], params.ball_decay)
+            wait = a["wait_requests"][t] if "wait_requests" in a else None
             audio.step(tracker, t, PLAY_MODES[int(a["play_mode"][t])] == "play_on", a["pos"][t], a["vel"][t],
                        a["body"][t], np.full(23, params.stamina_max), changed,
-                       choices=a["heard_speaker"][t].astype(np.int64))
+                       choices=a["heard_speaker"][t].astype(np.int64),
+                       wait=wait if wait is not None and wait.any() else None)
             out["heard_pos"][t] = audio.heard_pos[observers]
             out["heard_vel"][t] = audio.heard_vel[observers]
             out["heard_count"][t] = audio.heard_count[observers]
