@@ -90,3 +90,26 @@ def test_a_game_decides_the_same_on_both_paths():
     assert len(calls) == 300
     for args, kw in calls[::3]:
         _both(pair, args, **kw)
+
+
+def test_the_compiled_formation_targets_equal_the_numpy_ones():
+    rng = np.random.default_rng(11)
+    shots = 0
+    for styles in (("possession", "pressing"), ("counter", "possession")):
+        pair = TeamPair((ScriptedTeam(styles[0], P), ScriptedTeam(styles[1], P)))
+        for k in range(200):
+            ball, bv, mates, _, _, opp = _state(rng)
+            if k % 4 == 0:  # a shot at the goalie: the ball in its third, coming fast
+                ball[0] = (rng.uniform(-45, -21), rng.uniform(-10, 10))
+                ball[1] = -ball[0]
+                bv[0] = (rng.uniform(-3, -0.6), rng.normal(0, 0.3))
+                bv[1] = -bv[0]
+                shots += 1
+            np.testing.assert_array_equal(pair.targets(ball, opp, bv), pair.targets_numpy(ball, opp, bv))
+            np.testing.assert_array_equal(pair.targets(ball, opp), pair.targets_numpy(ball, opp))
+    assert shots >= 100
+    # the shot rule moves the goalie onto the ball's line (not only equal: reached)
+    ball = np.array([[-30.0, 0.0], [30.0, 0.0]])
+    bv = np.array([[-2.0, 0.4], [2.0, -0.4]])
+    t = pair.targets(ball, opp, bv)
+    assert t[0, 0, 1] == pytest.approx(0.0 + 0.4 * (t[0, 0, 0] + 30.0) / -2.0)

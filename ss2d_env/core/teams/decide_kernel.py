@@ -20,7 +20,7 @@ import numpy as np
 from ..commands import DASH, TACKLE, TURN
 from ..kernels import njit
 
-__all__ = ["decide_core", "side_frames"]
+__all__ = ["decide_core", "side_frames", "formation_targets"]
 
 _PI = np.pi
 _TWO_PI = 2.0 * np.pi
@@ -34,6 +34,41 @@ def _wrap(a):  # pragma: no cover - compiled; (a + pi) % (2 pi) - pi as fastmath
 @njit(cache=True, nogil=True, error_model="numpy")
 def _clip(x, lo, hi):  # pragma: no cover - compiled
     return min(max(x, lo), hi)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty):  # pragma: no cover
+    """Side ``s``'s formation targets (own frame) into ``tx``, ``ty`` (11,): ``TeamPair.targets``' rule."""
+    bx, by = ball_pos[s, 0], ball_pos[s, 1]
+    # the second-last opponent's x: the second largest of 11
+    first, second = -np.inf, -np.inf
+    for j in range(11):
+        x = opp_pos[s, j, 0]
+        if x > first:
+            second = first
+            first = x
+        elif x > second:
+            second = x
+    last_opp = second
+    for i in range(11):
+        tx[i] = home[s, i, 0]
+        ty[i] = home[s, i, 1]
+        if i >= 1:
+            tx[i] += follow_x[s] * (bx + 10.0) + line_offset[s]
+            ty[i] = ty[i] * 0.85 + follow_y[s] * by
+        if 1 <= i <= 4:
+            tx[i] = min(tx[i], bx - 5.0)
+        if i >= 1:
+            tx[i] = min(tx[i], max(last_opp + 1.0, bx + 1.0))
+        tx[i] = _clip(tx[i], -50.0, 50.0)
+        ty[i] = _clip(ty[i], -32.0, 32.0)
+    tx[0] = -50.5 + _clip((bx + 40.0) * 0.05, 0.0, 3.0)
+    ty[0] = _clip(by * 0.25, -6.0, 6.0)
+    vx = ball_vel[s, 0]
+    if vx < -0.5 and bx < -20.0:
+        cross_y = by + ball_vel[s, 1] * (tx[0] - bx) / vx
+        if abs(cross_y) < 9.0:
+            ty[0] = cross_y
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -54,35 +89,7 @@ def decide_core(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, h
         # formation targets (TeamPair.targets)
         tx = np.empty(11)
         ty = np.empty(11)
-        # the second-last opponent's x: the second largest of 11
-        first, second = -np.inf, -np.inf
-        for j in range(11):
-            x = opp_pos[s, j, 0]
-            if x > first:
-                second = first
-                first = x
-            elif x > second:
-                second = x
-        last_opp = second
-        for i in range(11):
-            tx[i] = home[s, i, 0]
-            ty[i] = home[s, i, 1]
-            if i >= 1:
-                tx[i] += follow_x[s] * (bx + 10.0) + line_offset[s]
-                ty[i] = ty[i] * 0.85 + follow_y[s] * by
-            if 1 <= i <= 4:
-                tx[i] = min(tx[i], bx - 5.0)
-            if i >= 1:
-                tx[i] = min(tx[i], max(last_opp + 1.0, bx + 1.0))
-            tx[i] = _clip(tx[i], -50.0, 50.0)
-            ty[i] = _clip(ty[i], -32.0, 32.0)
-        tx[0] = -50.5 + _clip((bx + 40.0) * 0.05, 0.0, 3.0)
-        ty[0] = _clip(by * 0.25, -6.0, 6.0)
-        vx = ball_vel[s, 0]
-        if vx < -0.5 and bx < -20.0:
-            cross_y = by + ball_vel[s, 1] * (tx[0] - bx) / vx
-            if abs(cross_y) < 9.0:
-                ty[0] = cross_y
+        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty)
         # chasers: the nearest non-goalies to the ball in 3 cycles
         fx, fy = bx + ball_vel[s, 0] * 3.0, by + ball_vel[s, 1] * 3.0
         dfut = np.empty(11)
@@ -186,3 +193,20 @@ def side_frames(pos, vel, body):  # pragma: no cover - compiled
         bodies[0, j] = body[left]
         bodies[1, j] = _wrap(body[right] + _PI)
     return ball, ball_vel, mates, mates_vel, bodies, opp
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def formation_targets(ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset):  # pragma: no cover
+    """(2, 11, 2) both teams' formation targets [m, own frames]: ``TeamPair.targets``, compiled.
+
+    The inputs as :func:`decide_core` takes them (own frames: ball (2, 2), its velocity (2, 2),
+    the other team (2, 11, 2); the teams' style arrays).
+    """
+    out = np.empty((2, 11, 2))
+    tx = np.empty(11)
+    ty = np.empty(11)
+    for s in range(2):
+        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty)
+        for i in range(11):
+            out[s, i, 0], out[s, i, 1] = tx[i], ty[i]
+    return out

@@ -20,8 +20,10 @@ from ..fastmath import wrap_angle as _wrap
 from ..kernels import AVAILABLE
 from ..params import ServerParams
 from ..sensor import half_cone_rad
-from .decide_kernel import decide_core
+from .decide_kernel import decide_core, formation_targets
 from .looking import neck_targets
+
+_NO_BALL_VEL = np.zeros((2, 2))  # targets without a ball velocity: no shot rule (vx 0)
 
 __all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
 
@@ -210,7 +212,20 @@ class TeamPair:
         self.inertia_moment = np.ascontiguousarray(types.inertia_moment[1:].reshape(2, 11), dtype=np.float64)
 
     def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
-        """Formation targets (2, 11, 2) shifted with the ball (own frames)."""
+        """Formation targets (2, 11, 2) shifted with the ball (own frames).
+
+        Compiled (``decide_kernel.formation_targets``, the rule :meth:`decide`'s kernel uses) unless
+        the kernels are off; :meth:`targets_numpy` is the reference (the same values).
+        """
+        if AVAILABLE:
+            f64, c = np.float64, np.ascontiguousarray
+            bv = _NO_BALL_VEL if ball_vel is None else c(ball_vel, f64)
+            return formation_targets(c(ball, f64), bv, c(opp, f64), self.home, self._follow_x, self._follow_y,
+                                     self._line_offset)
+        return self.targets_numpy(ball, opp, ball_vel)
+
+    def targets_numpy(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`targets` in numpy (without ``ball_vel``: no shot rule for the goalie)."""
         t = self.home.copy()
         bx, by = ball[:, 0:1], ball[:, 1:2]
         t[:, 1:, 0] += self.follow_x * (bx + 10.0) + self.line_offset
@@ -279,7 +294,7 @@ class TeamPair:
         """:meth:`decide` in numpy (the reference of the compiled kernel)."""
         p = self.params
         kind = np.full((2, 11), DASH, dtype=np.int8)
-        target = self.targets(ball_pos, opp_pos, ball_vel)
+        target = self.targets_numpy(ball_pos, opp_pos, ball_vel)
         rel_ball = ball_pos[:, None, :] - mates_pos
         dball = np.hypot(rel_ball[..., 0], rel_ball[..., 1])
         future = ball_pos + ball_vel * 3.0
