@@ -157,7 +157,7 @@ def _random_energy(rng, n):
     return s
 
 
-@pytest.mark.parametrize("capacity", [130600.0, 100.0, -1.0])
+@pytest.mark.parametrize("capacity", [130600.0, 100.0, 0.5, 0.0, -1.0])  # 0 and 0.5: the capacity caps the gain
 def test_the_compiled_stamina_update_equals_the_numpy_one(capacity):
     p = ServerParams(stamina_capacity=capacity)
     rng = np.random.default_rng(int(capacity) % 97)
@@ -222,17 +222,39 @@ def test_update_stamina_dispatches_one_length_arrays_to_the_kernel(monkeypatch):
     calls = []
 
     def spy(*args):
-        calls.append(len(args))
+        calls.append(args)
         return tuple(a.copy() for a in args[:4])
 
     monkeypatch.setattr(stamina_module, "KERNELS", True)
     monkeypatch.setattr(stamina_module, "_update_compiled", spy)
     s = _random_energy(np.random.default_rng(1), 23)
-    update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
-    assert calls == [8]
+    inc, emin, emax = np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0)
+    given = (s.stamina, s.effort, s.recovery, s.capacity, inc, emin, emax)
+    update_stamina(P, s, inc, emin, emax)
+    assert len(calls) == 1 and all(a is b for a, b in zip(calls[0][:7], given))
+    assert calls[0][7] == stamina_module._rules(P) and calls[0][7][0] == P.stamina_max
+    for bad in ("stamina", "effort", "recovery", "capacity"):  # any one of another shape: the numpy path
+        t = _random_energy(np.random.default_rng(2), 23)
+        setattr(t, bad, np.full((23, 1), getattr(t, bad)[0]))
+        update_stamina(P, t, inc, emin, emax)
+        assert len(calls) == 1, bad
+    for k in range(3):  # a per-type array of another shape (broadcastable): the numpy path
+        args = [inc, emin, emax]
+        args[k] = np.full((1, 23), args[k][0])
+        update_stamina(P, _random_energy(np.random.default_rng(3), 23), *args)
+        assert len(calls) == 1
     monkeypatch.setattr(stamina_module, "KERNELS", False)
-    update_stamina(P, s, np.full(23, 45.0), np.full(23, 0.6), np.full(23, 1.0))
-    assert calls == [8]  # numba off: the numpy path
+    update_stamina(P, s, inc, emin, emax)
+    assert len(calls) == 1  # numba off: the numpy path
+
+
+def test_the_kernel_rules_are_built_once_per_params():
+    p = ServerParams(stamina_max=7000.0)
+    first = stamina_module._rules(p)
+    assert stamina_module._rules(p) is first
+    assert first == (7000.0, p.recover_dec_thr, p.recover_dec, p.recover_min, p.effort_dec_thr, p.effort_dec,
+                     p.effort_inc_thr, p.effort_inc, p.stamina_capacity)
+    assert stamina_module._rules(ServerParams(stamina_max=6000.0))[0] == 6000.0
 
 
 def test_a_move_grazing_a_post_is_caught_by_the_box_test():
