@@ -36,9 +36,17 @@ def _both(monkeypatch, fn):
     return fast, ref
 
 
-def _random_state(rng, half=30.0, nan=False, ident_p=0.8) -> TrackerState:
-    """22 observers' slots: positions in a (2 half)-wide square [m], small counts mostly, some never seen."""
+def _random_state(rng, half=30.0, nan=False, ident_p=0.8, zone=False) -> TrackerState:
+    """22 observers' slots: positions in a (2 half)-wide square [m], small counts mostly, some never seen.
+
+    ``zone``: each observer's world lies near the goal it attacks (x in [26, 54], |y| < 22 in its team's frame),
+    where the opponent goalie's messages are said.
+    """
     pos = rng.uniform(-half, half, (22, 23, 2))
+    if zone:
+        pos[..., 0] = rng.uniform(26.0, 54.0, (22, 23))
+        pos[..., 1] = rng.uniform(-22.0, 22.0, (22, 23))
+        pos[11:] *= -1.0  # the right team's observers attack -x
     if nan:
         pos[rng.random((22, 23)) < 0.05] = np.nan
     vel = rng.normal(0.0, 0.8, (22, 23, 2))
@@ -46,6 +54,11 @@ def _random_state(rng, half=30.0, nan=False, ident_p=0.8) -> TrackerState:
     counts = rng.choice(np.array([0, 0, 0, 1, 1, 2, 3, 4, 6, 12, COUNT_MAX], dtype=np.int32), (4, 22, 23))
     counts[:, np.arange(22), np.arange(1, 23)] = 0  # the self slots are fresh
     ident = rng.random((22, 23)) < ident_p
+    if zone:  # the opponent goalie (unum 1) seen now, number and body, by 60 % of the observers
+        rows = np.nonzero(rng.random(22) < 0.6)[0]
+        goalie = np.where(rows < 11, 12, 1)
+        counts[:, rows, goalie] = 0
+        ident[rows, goalie] = True
     return TrackerState(pos, vel, body, rng.uniform(0, 2, (22, 23)), counts, np.zeros((22, 23), bool), ident)
 
 
@@ -63,19 +76,27 @@ def _truth(rng, half=30.0):
     return pos, vel, body, stamina
 
 
-def _talk_run(seed: int, wait_p: float = 0.0):
-    """Six cycles of random worlds through one Talk; ``wait_p``: each player's chance of a wait request."""
+def _talk_run(seed: int, wait_p: float = 0.0, zone: bool = False):
+    """Six cycles of random worlds through one Talk; ``wait_p``: each player's chance of a wait request.
+
+    ``zone``: worlds near the attacked goals (``_random_state``), a random recovery each player (some
+    low, some NaN or out of range) and play_on half the time: the goalie and recovery messages.
+    """
     rng = np.random.default_rng(seed)
     talk = Talk(P)
     out = []
     for t in range(6):  # consecutive cycles: the team's audio memory and the ball's previous velocity carry over
         st = _random_state(rng, half=rng.choice([8.0, 30.0]), nan=seed % 4 == 0,
-                           ident_p=rng.choice([0.02, 0.05, 0.1, 0.8]))
+                           ident_p=rng.choice([0.02, 0.05, 0.1, 0.8]), zone=zone)
         tr = _tracker(st)
         pos, vel, body, stamina = _truth(rng)
         wait = rng.random(23) < wait_p if wait_p > 0.0 else None
-        says, att = talk.decide(100 + 3 * t + seed, bool(rng.random() < 0.7), tr, pos, vel, body,
-                                bool(rng.random() < 0.3), stamina, wait)
+        play_on = bool(rng.random() < (0.5 if zone else 0.7))
+        kw = {}
+        if zone:
+            kw["recovery"] = rng.choice(np.array([1.0, 0.998, 0.9979, 0.75, 0.5, 0.3, np.nan]), 23)
+        says, att = talk.decide(100 + 3 * t + seed, play_on, tr, pos, vel, body,
+                                bool(rng.random() < 0.3), stamina, wait, **kw)
         out.append((says, att.tolist(), talk.last_said.tolist(), talk._prev_ball_vel.tolist(),
                     talk._prev_vel_valid.tolist()))
     return out
@@ -91,6 +112,22 @@ def test_talk_decide_compiled_equals_reference(monkeypatch, seed):
 def test_talk_with_wait_requests_compiled_equals_reference(monkeypatch, seed):
     fast, ref = _both(monkeypatch, lambda: _talk_run(seed, wait_p=0.4))
     assert fast == ref
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_talk_near_the_goals_with_recovery_compiled_equals_reference(monkeypatch, seed):
+    fast, ref = _both(monkeypatch, lambda: _talk_run(seed, wait_p=0.2, zone=True))
+    assert fast == ref
+
+
+def test_talk_near_the_goals_exercise_the_goalie_and_recovery_kinds():
+    """Those worlds reach G, e, g (after w and r too) and r with the players, the ball or nothing after it."""
+    texts = [text for seed in range(40) for cyc in _talk_run(seed, wait_p=0.2, zone=True) for _, text in cyc[0]]
+    heads = {text[0] for text in texts}
+    assert {"G", "e", "g", "r", "w"} <= heads
+    pats = {"".join(sm._header_of(i) for i in sm.decode_say(t)) for t in texts}
+    assert {"G", "es", "gs", "wgs", "we", "re", "wrgs", "rQ", "wrQ", "wrb", "rPs"} <= pats, pats
+    assert not {p for p in pats if p[:1] in "wr" and {"B", "G", "R"} & set(p)}  # 10 characters: never after w / r
 
 
 def test_talk_random_wait_requests_exercise_every_kind():
@@ -123,6 +160,19 @@ def _random_text(rng) -> str:
     if kind <= 5:
         return sm.encode_say([sm.BallPlayer(xy(), (float(rng.normal(0, 2)), float(rng.normal(0, 2))),
                                             int(rng.integers(1, 23)), xy(), float(rng.uniform(-180, 180)))])
+    if kind == 6 and rng.random() < 0.5:  # the goalie items and the recovery, which the kernel reads too
+        g = (float(rng.uniform(35, 54)), float(rng.uniform(-21, 21)))
+        return str(rng.choice([
+            sm.encode_say([sm.BallGoalie(xy(), (float(rng.normal(0, 2)), float(rng.normal(0, 2))),
+                                         (max(g[0], 36.5), float(np.clip(g[1], -20, 20))),
+                                         float(rng.uniform(-180, 180)))]),
+            sm.encode_say([sm.Recovery(0.5, float(rng.uniform(0.5, 1.0))),
+                           sm.GoalieAndPlayer((float(np.clip(g[0], 37, 52.9)), float(np.clip(g[1], -19.9, 19.9))),
+                                              float(rng.uniform(-180, 180)), int(rng.integers(1, 23)), xy())]),
+            sm.encode_say([sm.WaitRequest(), sm.Goalie((float(np.clip(g[0], 37, 52.9)),
+                                                        float(np.clip(g[1], -19.9, 19.9))), 45.0),
+                           sm.Stamina(0.5, 4000.0)]),
+            "r" + ac.CHARSET[int(rng.integers(0, 74))]]))
     if kind == 6:  # items the kernel leaves to the Python decoder (and b, w, which it reads)
         return str(rng.choice(["b" + ac.encode_pos_vel5(xy(), (0.3, -0.2)), "T" + "abcd", "Sabcd", "gaaaa", "ws9",
                            "PabcTabcd", "i" + ac.CHARSET[30] + "b",

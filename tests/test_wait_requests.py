@@ -354,7 +354,7 @@ def test_in_a_game_only_the_kicking_side_asks_to_wait_in_its_set_plays():
             ref = m.referee
             assert ref.set_play() and ref.restart_side == side
             assert m.wait_requests[s] and s not in (1, 12)
-            assert len(text) <= sm.SAY_MSG_SIZE and text[1:2] in ("", "b", "P", "Q", "s")
+            assert len(text) <= sm.SAY_MSG_SIZE and text[1:2] in ("", "b", "P", "Q", "s", "e", "g", "r")
         if m.wait_requests is not None:
             said = {s for s, t in m.audio.pending if t.startswith("w")}
             assert said == set(np.nonzero(m.wait_requests)[0].tolist())

@@ -117,14 +117,17 @@ class AudioChannel:
         return heard
 
     def step(self, tracker, cycle: int, play_on: bool, pos, vel, body, stamina, ball_changed: bool,
-             choices: np.ndarray | None = None, wait: np.ndarray | None = None) -> None:
+             choices: np.ndarray | None = None, wait: np.ndarray | None = None,
+             recovery: np.ndarray | None = None) -> None:
         """One cycle of hearing then saying (module docstring), after the cycle's sees reached ``tracker``.
 
         ``tracker`` holds the 22 players' slots; ``pos``/``vel``/``body``/``stamina`` the true
         state (23, ...) now [m, m/cycle, rad]; ``ball_changed`` whether the ball's velocity just
         changed (``ball_velocity_changed``); ``choices`` (23,) recorded speakers to replay;
         ``wait`` (23,) bool the players that say helios-base's wait request first this cycle
-        (``teams.talk.wait_requests``; None: nobody).
+        (``teams.talk.wait_requests``; None: nobody); ``recovery`` (23,) the players' recovery
+        (``Match.energy.recovery``), which the current sender says outside play_on when it is
+        below ``recover_init - 0.002`` (None: not given, nobody says it).
         Compiled (``core.audio_kernels``) unless the kernels are off; the same results either way.
         """
         if choices is not None:
@@ -133,11 +136,12 @@ class AudioChannel:
             self._hear_reference(tracker, choices)
         if ak.ENABLED and hasattr(tracker, "state"):
             says, att, tables = self.talk.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed,
-                                                        stamina, out=self._spare, wait=wait)
+                                                        stamina, out=self._spare, wait=wait, recovery=recovery)
             self._spare = self._said[1] if self._said is not None else talk_tables()
             self._said = (list(says), tables)
         else:
-            says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait)
+            says, att = self.talk.decide(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait,
+                                         recovery)
         self.pending = says
         self.pending_pos = np.array(pos, dtype=np.float64, copy=True)
         self.attention = att

@@ -39,10 +39,15 @@ CHAR_LUT[CHARS] = np.arange(len(CHARS))
 BALL_SPEED_MAX = ac.BALL_SPEED_MAX  # [m/cycle] the b/B velocity range
 _VMAX = BALL_SPEED_MAX
 _STAMINA_MAX = sm._STAMINA_MAX  # the stamina item's scale (say_messages')
+_RECOVER_MIN, _RECOVER_INIT = sm._RECOVER_MIN, sm._RECOVER_INIT  # the recovery item's range (say_messages')
+_G_VMAX = sm._VMAX * sm._BALL_DECAY  # [m/cycle] G's velocity range as librcsc's builder writes it
+_G_VPREC = _G_VMAX * 2.0 / 63.0
+_G_DEC_VPREC = BALL_SPEED_MAX * 2.0 / 63.0  # ... and as its parser reads it
 _INF = np.inf
 _NAN = np.nan
 _B, _P, _Q, _R, _S = ord("B"), ord("P"), ord("Q"), ord("R"), ord("s")
 _BALL, _W = ord("b"), ord("w")
+_G, _E, _BG, _REC = ord("g"), ord("e"), ord("G"), ord("r")
 _RAD2DEG = 180.0 / math.pi  # CPython's math.degrees factor
 
 
@@ -129,10 +134,19 @@ def _put(k, index, x, y, vx, vy, right, oi, op, ov, m):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _put_goalie(k, index, v, x0, right, oi, op, ov, m):
+    """The goalie fields (body + 180, y + 20, x - x0) of the integer ``v`` (body least significant) into the row."""
+    v //= 360  # the body is not tabled
+    gy = v % 400
+    gx = (v // 400) % 160
+    return _put(k, index, gx * 0.1 + x0, gy * 0.1 - 20.0, _NAN, _NAN, right, oi, op, ov, m)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
     """decode_say + heard_objects of the text buf[:n] into row m of the tables (index, global pos, vel).
 
-    Reads the items P, Q, R, B, b, w and s (what the scripted teams say); returns the number of
+    Reads the items P, Q, R, B, b, G, e, g, w, r and s (what the scripted teams say); returns the number of
     objects, or -1 when the text holds another item (the caller decodes it in Python). As
     decode_say, an empty or too long text gives nothing and a cut or bad item ends the text.
     """
@@ -149,10 +163,16 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             length = 10
         elif h == _BALL:
             length = 6
-        elif h == _S:
+        elif h == _S or h == _REC:
             length = 2
         elif h == _W:
             length = 1
+        elif h == _BG:
+            length = 10
+        elif h == _E:
+            length = 8
+        elif h == _G:
+            length = 5
         else:
             return -1
         if i + length > n:
@@ -160,7 +180,34 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
         for c in range(i + 1, i + length):
             if lut[buf[c]] < 0:
                 return k  # a character outside the alphabet
-        if h == _B or h == _BALL:
+        goalie = _player_index(12, right)  # the opponents' unum 1
+        if h == _G:
+            v = _decode_int(buf, i + 1, 4, lut)
+            k = _put_goalie(k, goalie, v, 37.0, right, oi, op, ov, m)
+        elif h == _E:
+            v = _decode_int(buf, i + 1, 7, lut)
+            py = v % 124
+            v //= 124
+            px = v % 191
+            v //= 191
+            u = v % 22 + 1
+            k = _put_goalie(k, goalie, v // 22, 37.0, right, oi, op, ov, m)
+            k = _put(k, _player_index(u, right), px * 0.555 - 52.5, py * 0.555 - 34.0, _NAN, _NAN, right, oi, op, ov,
+                     m)
+        elif h == _BG:
+            v = _decode_int(buf, i + 1, 9, lut)
+            g = v % (360 * 400 * 160)
+            v //= 360 * 400 * 160
+            vy = v % 63
+            v //= 63
+            vx = v % 63
+            v //= 63
+            by = v % 680
+            bx = (v // 680) % 1050
+            k = _put(k, 0, bx * 0.1 - 52.5, by * 0.1 - 34.0, vx * _G_DEC_VPREC - vmax, vy * _G_DEC_VPREC - vmax,
+                     right, oi, op, ov, m)
+            k = _put_goalie(k, goalie, g, 36.5, right, oi, op, ov, m)
+        elif h == _B or h == _BALL:
             bits = _decode_int(buf, i + 1, 5, lut) & 0x7FFFFFFF
             p = bits >> 12
             bx = ((p >> 9) & 0x3FF) * (105.0 / 1023.0) - 52.5
@@ -182,7 +229,7 @@ def _decode_objects(buf, n, right, lut, vmax, oi, op, ov, m):
             v //= 106
             u = v % 22 + 1
             k = _put(k, _player_index(u, right), dx * 1.0 - 52.5, dy * 1.0 - 34.0, _NAN, _NAN, right, oi, op, ov, m)
-        elif h != _S and h != _W:
+        elif h == _P or h == _Q or h == _R:
             v = _decode_int(buf, i + 1, 3 * npl, lut)
             for q in range(npl - 1, -1, -1):  # the most significant player first: unum - 1, x, y
                 w = v
@@ -222,17 +269,25 @@ def _norm_deg(deg):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, stamina,
-             wait, ball_decay, last_said, chars, buf, m, score, taken, players):
+             wait, say_goalie, zone, rec, ball_decay, last_said, chars, buf, m, score, taken, players):
     """Talk._message of speaker row r into buf[m]: the text's length (0: no say); score/taken/players scratch.
 
-    ``wait``: the text starts with the wait request ``w``; the items after it have 9 characters.
+    ``wait``: the text starts with the wait request ``w``; ``rec``: the recovery said next (NaN: none);
+    the items after them have 10 - 1 - 2 characters. ``say_goalie`` / ``zone``: the speaker's
+    shouldSayOpponentGoalie and its e / g condition (talk_decide).
     """
     o = 0
     if wait:
         buf[m, 0] = _W
         o = 1
-    n = o + _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, ball_decay,
-                  last_said, chars, buf, m, o, score, taken, players)
+    if rec == rec:  # 'r' + encode_percentage((recovery - recover_min) / (init - min))
+        rate = (rec - _RECOVER_MIN) / (_RECOVER_INIT - _RECOVER_MIN)
+        if -1e-6 <= rate <= 1.000001:
+            buf[m, o] = _REC
+            buf[m, o + 1] = chars[min(int(np.rint(rate * 73.0)), 73)]
+            o += 2
+    n = o + _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, say_goalie,
+                  zone, ball_decay, last_said, chars, buf, m, o, score, taken, players)
     if 0 < n <= 8:  # the stamina item fits: 's' + encode_percentage
         rate = stamina / _STAMINA_MAX
         if -1e-6 <= rate <= 1.000001:
@@ -243,13 +298,44 @@ def _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, ball_decay,
-          last_said, chars, buf, m, o, score, taken, players):
-    """The ball / players item of Talk._message into buf[m, o:]: its length (0: none); last_said updated."""
+def _next_of(r, i, me, tpos, tvel, counts, pos, vel, s):
+    """Talk._message's nxt: object i expected next cycle, in the team's frame (s = -1 for the right)."""
+    if i == me:
+        qx, qy = pos[me, 0] + vel[me, 0], pos[me, 1] + vel[me, 1]
+    elif counts[2, r, i] <= 2:
+        qx, qy = tpos[r, i, 0] + tvel[r, i, 0], tpos[r, i, 1] + tvel[r, i, 1]
+    else:
+        qx, qy = tpos[r, i, 0] + 0.0, tpos[r, i, 1] + 0.0
+    return qx * s, qy * s
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _angle_of(r, i, me, tbody, body, right):
+    """Talk._message's angle: object i's body [deg] in the team's frame."""
+    bd = (body[me] if i == me else tbody[r, i]) * _RAD2DEG
+    return _norm_deg(bd + (180.0 if right else 0.0))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _goalie_value(gx, gy, gbody, x0, xmax, ymax):
+    """say_messages' goalie digits (body + 180, y + 20, x - x0) as one integer (body least significant); -1: NaN."""
+    d0 = _idx(gbody + 180.0, 1.0, 359)
+    d1 = _idx(_clip(-ymax, gy, ymax) + 20.0, 0.1, 399)
+    d2 = _idx(_clip(x0, gx, xmax) - x0, 0.1, 159)
+    if d0 < 0 or d1 < 0 or d2 < 0:
+        return -1
+    return (d2 * 400 + d1) * 360 + d0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, changed, should, say_goalie, zone,
+          ball_decay, last_said, chars, buf, m, o, score, taken, players):
+    """The ball / goalie / players item of Talk._message into buf[m, o:]: its length (0: none); last_said updated."""
     room = 10 - o
     me = r + 1
     side = r // 11
     right = side == 1
+    goalie = 12 if side == 0 else 1  # the opponents' unum 1
     bx, by = tpos[r, 0, 0], tpos[r, 0, 1]
     for i in range(23):  # talk_priorities
         cnt = counts[1, r, i]
@@ -296,13 +382,23 @@ def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, c
     if with_ball and not pair:
         npl = 0
     s = -1.0 if right else 1.0
-    if with_ball and (npl == 0 or room >= 10):  # the ball alone, or with a player if B fits
-        if counts[2, r, 0] <= 1:
-            bvx, bvy = tvel[r, 0, 0], tvel[r, 0, 1]
-        else:
-            bvx, bvy = 0.0, 0.0
-        nbx, nby = (bx + bvx) * s, (by + bvy) * s
-        vx, vy = bvx * ball_decay * s, bvy * ball_decay * s
+    mate = -1  # the first teammate among the players (e's player)
+    for q in range(npl):
+        if (players[q] - 1) // 11 == side:
+            mate = players[q]
+            break
+    lone_goalie = False  # a one-player message of the goalie itself is g
+    if npl == 1 and players[0] == goalie:
+        gbx, gby = tpos[r, goalie, 0] * s, tpos[r, goalie, 1] * s
+        lone_goalie = (gbx > 37.0 and abs(gby) < 20.0
+                       and math.hypot(tpos[r, goalie, 0] - tpos[r, me, 0], tpos[r, goalie, 1] - tpos[r, me, 1]) < 25.0)
+    if counts[2, r, 0] <= 1:
+        bvx, bvy = tvel[r, 0, 0], tvel[r, 0, 1]
+    else:
+        bvx, bvy = 0.0, 0.0
+    nbx, nby = (bx + bvx) * s, (by + bvy) * s
+    vx, vy = bvx * ball_decay * s, bvy * ball_decay * s
+    if with_ball and not pair:  # the ball alone: with the speaker if B fits, else b
         if room < 10:  # b: the ball alone (helios-base's BallMessage when B does not fit)
             p19 = _pos19(nbx, nby)
             s6x, s6y = _speed6(vx, _VMAX), _speed6(vy, _VMAX)
@@ -313,46 +409,56 @@ def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, c
                 return 0
             last_said[side, 0] = cycle
             return 6
-        who = players[0] if npl > 0 else me
-        if who == me:
-            qx, qy = pos[me, 0] + vel[me, 0], pos[me, 1] + vel[me, 1]
-            bd = body[me] * _RAD2DEG
-        else:
-            if counts[2, r, who] <= 2:
-                qx, qy = tpos[r, who, 0] + tvel[r, who, 0], tpos[r, who, 1] + tvel[r, who, 1]
-            else:
-                qx, qy = tpos[r, who, 0] + 0.0, tpos[r, who, 1] + 0.0
-            bd = tbody[r, who] * _RAD2DEG
-        qx, qy = qx * s, qy * s
-        bd = _norm_deg(bd + (180.0 if right else 0.0))
-        p19 = _pos19(nbx, nby)
-        s6x, s6y = _speed6(vx, _VMAX), _speed6(vy, _VMAX)
-        d0 = _idx(_clip(0.0, bd + 180.0, 359.0), 2.0, 179)
-        d1 = _idx(_clip(-33.99, qy, 33.99) + 34.0, 1.0, 68)
-        d2 = _idx(_clip(-52.49, qx, 52.49) + 52.5, 1.0, 105)
-        if p19 < 0 or s6x < 0 or s6y < 0 or d0 < 0 or d1 < 0 or d2 < 0:
+        who = me
+    elif pair and room >= 10:
+        who = players[0]
+        if say_goalie:  # G: the ball and the goalie (not bounded: outside its range nothing is said)
+            gx, gy = _next_of(r, goalie, me, tpos, tvel, counts, pos, vel, s)
+            if not (36.5 <= gx and abs(gy) <= 20.0):
+                return 0
+            g = _goalie_value(gx, gy, _angle_of(r, goalie, me, tbody, body, right), 36.5, 52.5, 20.0)
+            d0 = _idx(_clip(-_G_VMAX, vy, _G_VMAX) + _G_VMAX, _G_VPREC, 62)
+            d1 = _idx(_clip(-_G_VMAX, vx, _G_VMAX) + _G_VMAX, _G_VPREC, 62)
+            d2 = _idx(_clip(-34.0, nby, 34.0) + 34.0, 0.1, 679)
+            d3 = _idx(_clip(-52.5, nbx, 52.5) + 52.5, 0.1, 1049)
+            if g < 0 or d0 < 0 or d1 < 0 or d2 < 0 or d3 < 0:
+                return 0
+            buf[m, 0] = _BG
+            if not _encode_int((((d3 * 680 + d2) * 63 + d1) * 63 + d0) * (360 * 400 * 160) + g, 9, buf, m, 1, chars):
+                return 0
+            last_said[side, 0] = cycle
+            last_said[side, goalie] = cycle
+            return 10
+    elif zone or lone_goalie:  # the ball near their goal and the goalie seen now: e, else g
+        gx, gy = _next_of(r, goalie, me, tpos, tvel, counts, pos, vel, s)
+        g = _goalie_value(_clip(37.0, gx, 52.9), _clip(-19.9, gy, 19.9), _angle_of(r, goalie, me, tbody, body, right),
+                          37.0, 52.9, 19.9)
+        if g < 0:
             return 0
-        num = (who - 1) % 11 + 1 + (0 if (who - 1) // 11 == side else 11)
-        buf[m, 0] = _B
-        if not _encode_int((p19 << 12) | (s6x << 6) | s6y, 5, buf, m, 1, chars):
+        if zone and mate >= 0 and room >= 8:
+            qx, qy = _next_of(r, mate, me, tpos, tvel, counts, pos, vel, s)
+            dy = _idx(_clip(-33.99, qy, 33.99) + 34.0, 0.555, 123)
+            dx = _idx(_clip(-52.49, qx, 52.49) + 52.5, 0.555, 190)
+            if dy < 0 or dx < 0:
+                return 0
+            num = (mate - 1) % 11 + 1  # a teammate: its own number
+            buf[m, o] = _E
+            if not _encode_int(((g * 22 + (num - 1)) * 191 + dx) * 124 + dy, 7, buf, m, o + 1, chars):
+                return 0
+            last_said[side, goalie] = cycle
+            last_said[side, mate] = cycle
+            return 8
+        buf[m, o] = _G
+        if not _encode_int(g, 4, buf, m, o + 1, chars):
             return 0
-        if not _encode_int((((num - 1) * 106 + d2) * 69 + d1) * 180 + d0, 4, buf, m, 6, chars):
-            return 0
-        n = 10
-        last_said[side, 0] = cycle
-        last_said[side, who] = cycle
+        last_said[side, goalie] = cycle
+        return 5
     elif npl > 0:
         npl = min(npl, 3 if room >= 10 else (2 if room >= 7 else 1))  # R, Q, P as they fit
         value = 0
         for q in range(npl):  # the first player is the most significant
             i = players[q]
-            if i == me:
-                qx, qy = pos[me, 0] + vel[me, 0], pos[me, 1] + vel[me, 1]
-            elif counts[2, r, i] <= 2:
-                qx, qy = tpos[r, i, 0] + tvel[r, i, 0], tpos[r, i, 1] + tvel[r, i, 1]
-            else:
-                qx, qy = tpos[r, i, 0] + 0.0, tpos[r, i, 1] + 0.0
-            qx, qy = qx * s, qy * s
+            qx, qy = _next_of(r, i, me, tpos, tvel, counts, pos, vel, s)
             num = (i - 1) % 11 + 1 + (0 if (i - 1) // 11 == side else 11)
             dy = _idx(_clip(-33.99, qy, 33.99) + 34.0, 0.63, 108)
             dx = _idx(_clip(-52.49, qx, 52.49) + 52.5, 0.63, 167)
@@ -362,22 +468,41 @@ def _body(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok, c
         buf[m, o] = _P if npl == 1 else (_Q if npl == 2 else _R)
         if not _encode_int(value, 3 * npl, buf, m, o + 1, chars):
             return 0
-        n = 1 + 3 * npl
         for q in range(npl):
             last_said[side, players[q]] = cycle
-        return n
+        return 1 + 3 * npl
     else:
         return 0
-    return n
+    # B: the ball and player ``who`` (the speaker itself for the ball alone)
+    qx, qy = _next_of(r, who, me, tpos, tvel, counts, pos, vel, s)
+    bd = _angle_of(r, who, me, tbody, body, right)
+    p19 = _pos19(nbx, nby)
+    s6x, s6y = _speed6(vx, _VMAX), _speed6(vy, _VMAX)
+    d0 = _idx(_clip(0.0, bd + 180.0, 359.0), 2.0, 179)
+    d1 = _idx(_clip(-33.99, qy, 33.99) + 34.0, 1.0, 68)
+    d2 = _idx(_clip(-52.49, qx, 52.49) + 52.5, 1.0, 105)
+    if p19 < 0 or s6x < 0 or s6y < 0 or d0 < 0 or d1 < 0 or d2 < 0:
+        return 0
+    num = (who - 1) % 11 + 1 + (0 if (who - 1) // 11 == side else 11)
+    buf[m, 0] = _B
+    if not _encode_int((p19 << 12) | (s6x << 6) | s6y, 5, buf, m, 1, chars):
+        return 0
+    if not _encode_int((((num - 1) * 106 + d2) * 69 + d1) * 180 + d0, 4, buf, m, 6, chars):
+        return 0
+    last_said[side, 0] = cycle
+    last_said[side, who] = cycle
+    return 10
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait, cycle, play_on, ball_changed,
-                kick_area, ball_decay, last_said, prev_vel, prev_valid, chars, lut,
+def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait, recovery, rec_thr, cycle, play_on,
+                ball_changed, kick_area, ball_decay, last_said, prev_vel, prev_valid, chars, lut,
                 spk, buf, lengths, attention, oi, op, ov, ocount):
     """Talk.decide for both teams: the says (spk[:n], buf/lengths), attention (23,); returns n.
 
     ``wait`` (23,) bool: the players whose say starts with a wait request (they speak in any case).
+    ``recovery`` (23,): outside play_on the current sender (or a player with a wait request) whose
+    recovery is below ``rec_thr`` says it (NaN: never).
 
     Updates ``last_said`` (2, 23), ``prev_vel`` (22, 2) and ``prev_valid`` (22,) in place, as the
     reference does, and decodes each say into the tables ``oi``/``op``/``ov``/``ocount``
@@ -387,6 +512,8 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait,
     ball_ok = np.empty(22, dtype=np.bool_)
     changed = np.empty(22, dtype=np.bool_)
     should = np.empty(22, dtype=np.bool_)
+    say_goalie = np.empty(22, dtype=np.bool_)
+    zone = np.empty(22, dtype=np.bool_)
     for r in range(22):
         side = r // 11
         first = 1 + 11 * side
@@ -430,6 +557,17 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait,
         should[r] = ball_ok[r] and (((dself <= others + 3.0) and (changed[r] or (opp_near and ball_fast)))
                                     or ((dself < 20.0) and (others > 1.0) and (others < 6.0)
                                         and (contested or changed[r])))
+        # Talk._decide_reference's shouldSayOpponentGoalie and the e / g condition, in the team's frame
+        g = ofirst  # the opponents' unum 1
+        sg = -1.0 if side == 1 else 1.0
+        gx, gy = tpos[r, g, 0] * sg, tpos[r, g, 1] * sg
+        now = (ident[r, g] and counts[1, r, g] == 0 and counts[3, r, g] == 0 and gx > 37.0 and abs(gy) < 20.0
+               and math.hypot(tpos[r, g, 0] - tpos[r, r + 1, 0], tpos[r, g, 1] - tpos[r, r + 1, 1]) < 25.0)
+        if not fresh:
+            bvx, bvy = 0.0, 0.0
+        nx, ny = (bx + bvx) * sg, (by + bvy) * sg
+        say_goalie[r] = now and gx < 52.5 and (nx - 52.5) * (nx - 52.5) + ny * ny < 18.0 * 18.0
+        zone[r] = now and bx * sg > 34.0 and abs(by * sg) < 20.0
     senders = np.empty(2, dtype=np.int64)
     for s in range(2):  # Talk.current_sender
         if pos[0, 0] * (1.0 - 2.0 * s) < -10.0 or not play_on:
@@ -441,11 +579,13 @@ def talk_decide(tpos, tvel, tbody, counts, ident, pos, vel, body, stamina, wait,
     taken = np.empty(23, dtype=np.bool_)
     players = np.empty(3, dtype=np.int64)
     for r in range(22):
-        if not (should[r] or wait[r + 1] or r + 1 == senders[0] or r + 1 == senders[1]):
+        sender = wait[r + 1] or r + 1 == senders[0] or r + 1 == senders[1]
+        if not (should[r] or say_goalie[r] or sender):
             continue
+        rec = recovery[r + 1] if (sender and not play_on and recovery[r + 1] < rec_thr) else _NAN
         length = _message(cycle, r, tpos, tvel, tbody, counts, ident, pos, vel, body, ball_ok[r], changed[r],
-                          should[r], stamina[r + 1], wait[r + 1], ball_decay, last_said, chars, buf, n, score, taken,
-                          players)
+                          should[r], stamina[r + 1], wait[r + 1], say_goalie[r], zone[r], rec, ball_decay, last_said,
+                          chars, buf, n, score, taken, players)
         if length > 0:
             spk[n] = r + 1
             lengths[n] = length

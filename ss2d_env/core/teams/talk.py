@@ -27,6 +27,19 @@ tracker slots, ``core.tracker``):
   caller's flags); it then speaks even when it is not the sender, and the rest of the message
   has 9 characters: a ball alone is ``b`` (ball, 6 characters), a ball and a player or three
   players do not fit (``B``, ``R`` are 10) and give ``P`` / ``Q``, then ``s`` when there is room.
+- **The opponent goalie** (its unum 1, as librcsc knows it once seen with its number): a
+  speaker that sees it *now* (position, body and number this cycle) within 25 m of itself and
+  inside x in (37, 52.5), |y| < 20 of the team's frame, while the ball is expected within 18 m
+  of the opponents' goal, *should say the goalie* (``shouldSayOpponentGoalie``): it speaks, and
+  a ball + player message becomes ``G`` (ball + goalie, 10 characters). Otherwise, with the ball
+  beyond x = 34 and |y| < 20 and the goalie seen now (25 m, x > 37, |y| < 20), the players'
+  message is ``e`` (goalie + the first teammate among the best objects, 8 characters) or ``g``
+  (the goalie alone, 5); a one-player message of the goalie itself is ``g`` too. The goalie's
+  position is the expected next one, bounded to x in [37, 52.9], |y| <= 19.9 (``G``: not bounded;
+  out of its range nothing is said).
+- **Recovery** (``r``): outside play_on, the current sender (a player with a wait request is its
+  own current sender) whose recovery is below ``recover_init - 0.002`` says ``r`` (2 characters)
+  first, after ``w``; 8 (or 7) characters are left: no ``B``/``G``/``R``.
 
 Both teams are decided together, vectorised over the 22 players. Frames: inputs in the global
 frame (metres, m/cycle, radians); the messages are written in the speaker's team frame (the right
@@ -63,6 +76,14 @@ _OPP_REACH = 2.0  # [m] an opponent this near the ball reaches it within about a
 _PENALTY_LINE_X = 52.5 - 16.5  # [m] rcssserver's penalty area line (pitch half length - penalty_area_length)
 _PENALTY_HALF_WIDTH = 40.32 / 2.0  # [m] half of penalty_area_width
 _NO_WAIT = np.zeros(23, dtype=bool)
+_NO_RECOVERY = np.full(23, np.nan)  # recovery not given: nobody says it
+_SIGN = np.where(_SIDE == 0, 1.0, -1.0)  # global -> each player's team frame
+_GOALIE = _OPP_COLS[:, 0]  # (22,) the object index of each player's opponent goalie (unum 1)
+_GOALIE_MIN_X, _GOALIE_MAX_X, _GOALIE_MAX_Y = 53.0 - 16.0, 52.5, 20.0  # [m] where the goalie is said (team frame)
+_GOALIE_DIST = 25.0  # [m] the goalie is said within this distance of the speaker
+_GOALIE_BALL_DIST = 18.0  # [m] ... while the ball is expected this near the opponents' goal
+_GOALIE_ZONE_X = 34.0  # [m] the ball beyond this x (and |y| < 20) makes players' messages e / g
+_RECOVERY_MARGIN = 0.002  # helios-base says its recovery below recover_init - 0.002
 
 
 def wait_behaviour(play_mode: str, ball_own) -> str | None:
@@ -179,25 +200,28 @@ class Talk:
         return 1 + 11 * side + unums[cycle % len(unums)] - 1
 
     def decide(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
-               ball_changed: bool, stamina: np.ndarray, wait: np.ndarray | None = None
-               ) -> tuple[list[tuple[int, str]], np.ndarray]:
+               ball_changed: bool, stamina: np.ndarray, wait: np.ndarray | None = None,
+               recovery: np.ndarray | None = None) -> tuple[list[tuple[int, str]], np.ndarray]:
         """This cycle's says ``[(speaker object index, text)]`` and attention targets (23,) (object index or -1).
 
         ``tracker`` holds the 22 players' slots (row = object index - 1); ``pos``/``vel``/``body``
         the true state (23, ...) for each speaker's own next position and body; ``ball_changed``
         whether the ball's velocity just changed; ``stamina`` (23,) the players' stamina;
         ``wait`` (23,) bool the players that say a wait request first (:func:`wait_requests`;
-        None: nobody). Compiled (``core.audio_kernels``) unless the kernels are off; the same
-        says either way.
+        None: nobody); ``recovery`` (23,) the players' recovery (rcssserver's, in [recover_min,
+        recover_init]; None: not given, nobody says ``r``; NaN: that player's is not known).
+        Compiled (``core.audio_kernels``) unless the kernels are off; the same says either way.
         """
-        wait = _wait_flags(wait)
+        wait, recovery = _wait_flags(wait), _recovery(recovery)
         if ak.ENABLED and hasattr(tracker, "state"):  # a core.tracker.Tracker (else any object with its arrays)
-            return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait=wait)[:2]
-        return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait)
+            return self.decide_tables(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait=wait,
+                                      recovery=recovery)[:2]
+        return self._decide_reference(cycle, play_on, tracker, pos, vel, body, ball_changed, stamina, wait,
+                                      recovery)
 
     def decide_tables(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray, body: np.ndarray,
                       ball_changed: bool, stamina: np.ndarray, out: tuple | None = None,
-                      wait: np.ndarray | None = None):
+                      wait: np.ndarray | None = None, recovery: np.ndarray | None = None):
         """:meth:`decide` by the compiled kernel, with the says decoded: ``(says, attention, tables)``.
 
         ``tables`` = (speakers (22,), M the number of says, object indices (22, 10), global
@@ -218,6 +242,7 @@ class Talk:
                              f"got {st.pos.shape}, pos {pos.shape}, vel {vel.shape}, body {body.shape}, "
                              f"stamina {stamina.shape}")
         n = ak.talk_decide(st.pos, st.vel, st.body, st.counts, st.ident, pos, vel, body, stamina, _wait_flags(wait),
+                           _recovery(recovery), self.params.recover_init - _RECOVERY_MARGIN,
                            int(cycle), bool(play_on), bool(ball_changed),
                            self._kick_area, self.params.ball_decay, self.last_said, self._prev_ball_vel,
                            self._prev_vel_valid, ak.CHARS, ak.CHAR_LUT, spk, buf, lengths, attention, oi, op, ov, count)
@@ -227,8 +252,8 @@ class Talk:
         return says, attention, (spk, n, oi, op, ov, count, buf, lengths)
 
     def _decide_reference(self, cycle: int, play_on: bool, tracker, pos: np.ndarray, vel: np.ndarray,
-                          body: np.ndarray, ball_changed: bool, stamina: np.ndarray, wait: np.ndarray = _NO_WAIT
-                          ) -> tuple[list[tuple[int, str]], np.ndarray]:
+                          body: np.ndarray, ball_changed: bool, stamina: np.ndarray, wait: np.ndarray = _NO_WAIT,
+                          recovery: np.ndarray = _NO_RECOVERY) -> tuple[list[tuple[int, str]], np.ndarray]:
         tpos = tracker.pos  # (22, 23, 2) believed
         tcnt = tracker.counts[1]  # seen_pos_count (22, 23)
         ball_b = tpos[:, 0]  # (22, 2)
@@ -262,13 +287,31 @@ class Talk:
         contested = opp_min <= np.minimum(dself, others) + 1.0
         should = ball_ok & (((dself <= others + _NEAREST_MARGIN) & (changed | (opp_near & ball_fast)))
                             | ((dself < 20.0) & (others > 1.0) & (others < 6.0) & (contested | changed)))
-        speak = should | wait[1:]  # helios-base: a queued wait request makes the player speak
+        # helios-base shouldSayOpponentGoalie: the goalie seen now (number and body too), near the speaker,
+        # in front of its goal, the ball expected near that goal; goalie_now: the e / g condition
+        gi = _GOALIE
+        gown = tpos[_ROWS, gi] * _SIGN[:, None]  # the team's frame
+        gdist = np.hypot(*(tpos[_ROWS, gi] - tpos[_ROWS, _ROWS + 1]).T)
+        goalie_now = (tracker.ident[_ROWS, gi] & (tcnt[_ROWS, gi] == 0) & (tracker.counts[3, _ROWS, gi] == 0)
+                      & (gown[:, 0] > _GOALIE_MIN_X) & (np.abs(gown[:, 1]) < _GOALIE_MAX_Y) & (gdist < _GOALIE_DIST))
+        bnext = (ball_b + np.where(fresh[:, None], bvel, 0.0)) * _SIGN[:, None]
+        to_goal = (bnext[:, 0] - 52.5) * (bnext[:, 0] - 52.5) + bnext[:, 1] * bnext[:, 1]
+        say_goalie = goalie_now & (gown[:, 0] < _GOALIE_MAX_X) & (to_goal < _GOALIE_BALL_DIST * _GOALIE_BALL_DIST)
+        bown = ball_b * _SIGN[:, None]
+        zone = goalie_now & (bown[:, 0] > _GOALIE_ZONE_X) & (np.abs(bown[:, 1]) < _GOALIE_MAX_Y)
+        speak = should | say_goalie | wait[1:]  # helios-base: a queued wait request makes the player speak
         senders = [self.current_sender(s, cycle, play_on, float(pos[0, 0]) * (1.0 - 2.0 * s)) for s in (0, 1)]
         speak[np.array(senders) - 1] = True
+        # helios-base sayRecovery: the current sender (itself when a message is queued) outside play_on
+        is_sender = wait[1:].copy()
+        is_sender[np.array(senders) - 1] = True
+        say_rec = is_sender & (recovery[1:] < self.params.recover_init - _RECOVERY_MARGIN) & (not play_on)
         says = []
         for r in np.nonzero(speak)[0]:
             text = self._message(cycle, int(r) + 1, tracker, pos, vel, body, bool(ball_ok[r]), bool(changed[r]),
-                                 float(stamina[r + 1]), should_say_ball=bool(should[r]), wait=bool(wait[r + 1]))
+                                 float(stamina[r + 1]), should_say_ball=bool(should[r]), wait=bool(wait[r + 1]),
+                                 say_goalie=bool(say_goalie[r]), goalie_zone=bool(zone[r]),
+                                 recovery=float(recovery[r + 1]) if say_rec[r] else None)
             if text:
                 says.append((int(r) + 1, text))
         # attention: the teammate nearest the ball (known for < 5 cycles) if it is within 20 m of
@@ -285,7 +328,8 @@ class Talk:
         return says, attention
 
     def _message(self, cycle: int, me: int, tracker, pos, vel, body, ball_ok: bool, ball_changed: bool,
-                 stamina: float, *, should_say_ball: bool = False, wait: bool = False) -> str:
+                 stamina: float, *, should_say_ball: bool = False, wait: bool = False, say_goalie: bool = False,
+                 goalie_zone: bool = False, recovery: float | None = None) -> str:
         p = self.params
         row, side = me - 1, (me - 1) // 11
         last = self.last_said[side]
@@ -325,20 +369,41 @@ class Talk:
         def number(i):  # the speaker's numbering: 1..11 its team, 12..22 the other
             return (i - 1) % 11 + 1 + (0 if (i - 1) // 11 == side else 11)
 
-        head = "w" if wait else ""  # the wait request is queued first: 9 characters are left
+        def angle(i):  # [deg] a body in the team's frame
+            bd = math.degrees(float(body[i] if i == me else tracker.body[row, i]))
+            return _norm(bd + (0.0 if side == 0 else 180.0))
+
+        def bounded(q):  # helios-base bounds the goalie of g / e to the message's range
+            return (min(max(q[0], _GOALIE_MIN_X), 52.9), min(max(q[1], -19.9), 19.9))
+
+        goalie = int(_GOALIE[row])
+        head = "w" if wait else ""  # the wait request is queued first, then the recovery
+        if recovery is not None:
+            head += _encode([sm.Recovery(0.0, recovery)], max_len=2)
         room = sm.SAY_MSG_SIZE - len(head)
-        if with_ball and (not players or room >= 10):  # the ball alone, or with a player if B fits
-            bvel = tracker.vel[row, 0] if tracker.counts[2, row, 0] <= 1 else np.zeros(2)
-            b_next = ((float(bpos[0, 0]) + float(bvel[0])) * s, (float(bpos[0, 1]) + float(bvel[1])) * s)
-            b_vel = (float(bvel[0]) * p.ball_decay * s, float(bvel[1]) * p.ball_decay * s)
+        bvel = tracker.vel[row, 0] if tracker.counts[2, row, 0] <= 1 else np.zeros(2)
+        b_next = ((float(bpos[0, 0]) + float(bvel[0])) * s, (float(bpos[0, 1]) + float(bvel[1])) * s)
+        b_vel = (float(bvel[0]) * p.ball_decay * s, float(bvel[1]) * p.ball_decay * s)
+        mate = next((i for i in players if (i - 1) // 11 == side), None)
+        gb = bpos[goalie] * s  # the goalie believed, the team's frame: a one-player message of it is g
+        lone_goalie = (players == [goalie] and gb[0] > _GOALIE_MIN_X and abs(gb[1]) < _GOALIE_MAX_Y
+                       and math.hypot(*(bpos[goalie] - bpos[me])) < _GOALIE_DIST)
+        if with_ball and not pair:  # the ball alone: with the speaker if B fits, else b
             if room >= 10:
-                who = players[0] if players else me
-                bd = math.degrees(float(body[who] if who == me else tracker.body[row, who]))
-                items = [sm.BallPlayer(b_next, b_vel, number(who), nxt(who),
-                                       _norm(bd + (0.0 if side == 0 else 180.0)))]
-                told = [0, who]
-            else:  # helios-base: BallMessage when BallPlayerMessage does not fit
+                items, told = [sm.BallPlayer(b_next, b_vel, number(me), nxt(me), angle(me))], [0, me]
+            else:
                 items, told = [sm.Ball(b_next, b_vel)], [0]
+        elif pair and room >= 10:  # the ball and a player: the goalie instead when it should be said
+            if say_goalie:
+                items, told = [sm.BallGoalie(b_next, b_vel, nxt(goalie), angle(goalie))], [0, goalie]
+            else:
+                who = players[0]
+                items, told = [sm.BallPlayer(b_next, b_vel, number(who), nxt(who), angle(who))], [0, who]
+        elif goalie_zone and mate is not None and room >= 8:  # the ball near their goal, the goalie seen now
+            items = [sm.GoalieAndPlayer(bounded(nxt(goalie)), angle(goalie), number(mate), nxt(mate))]
+            told = [goalie, mate]
+        elif goalie_zone or lone_goalie:
+            items, told = [sm.Goalie(bounded(nxt(goalie)), angle(goalie))], [goalie]
         elif players:  # helios-base: R, Q, P as they fit (a ball + player pair that does not fit: P)
             players = players[:3 if room >= 10 else (2 if room >= 7 else 1)]
             items = [sm.Players(tuple((number(i), nxt(i)) for i in players))]
@@ -352,7 +417,6 @@ class Talk:
         if body_text:
             last[told] = cycle
         return text
-
 
 def talk_tables() -> tuple:
     """Empty arrays for :meth:`Talk.decide_tables`' ``tables`` (M = 0)."""
@@ -380,6 +444,16 @@ def _wait_flags(wait) -> np.ndarray:
     if flags.shape != (23,):
         raise ValueError(f"wait must be (23,) bool flags per object index, got shape {flags.shape}")
     return flags
+
+
+def _recovery(recovery) -> np.ndarray:
+    """The (23,) float recovery per object index (None: not given, all NaN); a clear error for another shape."""
+    if recovery is None:
+        return _NO_RECOVERY
+    rec = np.ascontiguousarray(recovery, dtype=np.float64)
+    if rec.shape != (23,):
+        raise ValueError(f"recovery must be (23,) values per object index, got shape {rec.shape}")
+    return rec
 
 
 def _norm(deg: float) -> float:
