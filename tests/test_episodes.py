@@ -249,3 +249,35 @@ def test_a_wait_requests_array_of_the_wrong_shape_is_refused(tmp_path):
         read_episode(path)
     with pytest.raises(ValueError, match="wait_requests"):
         check_episode(path)
+
+
+def test_a_game_with_recovery_messages_replays_bit_exact(tmp_path, monkeypatch):
+    """Tired players (recovery 0.9 from the start) make the current senders say helios-base's ``r`` at kick-offs.
+
+    ``r`` takes room in the message, so the replay needs the recorded recovery to hear the same;
+    without the array it would not (shown by deleting it).
+    """
+    import ss2d_env.core.match as match_module
+    from ss2d_env.core.stamina import recover_all
+
+    def tired(p, effort_max):
+        s = recover_all(p, effort_max)
+        s.recovery = np.full(s.recovery.shape, 0.9)
+        return s
+
+    monkeypatch.setattr(match_module, "recover_all", tired)
+    cfg = MatchConfig(max_cycles=80)
+    ep = record_game(cfg, seed=2)
+    assert (ep.arrays["recovery"] == 0.9).all()
+    live = Match(cfg, seed=2)
+    said_r = 0
+    for _ in range(80):
+        live.step()
+        said_r += sum(text.startswith(("r", "wr")) for _, text in live.audio.pending)
+    assert said_r > 3  # the case this test is about
+    rep = replay_observations(ep, list(range(1, 23)))
+    np.testing.assert_array_equal(rep["pos"][80], live.tracker.pos)
+    np.testing.assert_array_equal(rep["counts"][80], live.tracker.counts)
+    del ep.arrays["recovery"]
+    blind = replay_observations(ep, list(range(1, 23)))
+    assert not all(np.array_equal(blind["pos"][t], rep["pos"][t]) for t in range(81))

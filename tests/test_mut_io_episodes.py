@@ -74,7 +74,8 @@ def test_record_game_holds_the_live_match_state_every_cycle(episode):
     # a game played with communication (the default) also records whom each listener heard and
     # who said a wait request
     assert {k: (v.shape[0], v.shape[1:]) for k, v in a.items()} == {
-        k: (T + 1, s) for k, s in {**SHAPES, "heard_speaker": (23,), "wait_requests": (23,)}.items()}
+        k: (T + 1, s) for k, s in {**SHAPES, "heard_speaker": (23,), "wait_requests": (23,),
+                                   "recovery": (23,)}.items()}
     assert episode.cycles == T
     modes = set()
     for t in range(T + 1):
@@ -92,6 +93,7 @@ def test_record_game_holds_the_live_match_state_every_cycle(episode):
         np.testing.assert_array_equal(a["heard_speaker"][t], live.audio.heard_speaker)
         want_wait = live.wait_requests if live.wait_requests is not None else np.zeros(23, bool)
         np.testing.assert_array_equal(a["wait_requests"][t], want_wait)
+        np.testing.assert_array_equal(a["recovery"][t], live.energy.recovery)
         assert PLAY_MODES[a["play_mode"][t]] == live.referee.play_mode
         assert tuple(a["score"][t]) == tuple(live.referee.score)
         modes.add(live.referee.play_mode)

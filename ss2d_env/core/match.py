@@ -531,7 +531,8 @@ class Match:
             # after the sees, as librcsc applies hearing: last cycle's says heard, this cycle's said
             self.wait_requests = self._wait_flags()
             self.audio.step(self.tracker, self.referee.cycle, self.referee.play_mode == "play_on", f.pos, f.vel,
-                            f.body, self.energy.stamina, changed, wait=self.wait_requests)
+                            f.body, self.energy.stamina, changed, wait=self.wait_requests,
+                            recovery=self.energy.recovery)
         if self.hook is not None:
             self.hook.after_sense(self)
 

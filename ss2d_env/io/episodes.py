@@ -51,7 +51,9 @@ _ARRAYS = {"pos": (23, 2), "vel": (23, 2), "body": (23,), "neck": (23,), "view_w
 _HEARING_ARRAYS = {"heard_speaker": (23,)}
 # optional (checked when present): who said helios-base's wait request each cycle (games recorded
 # before the wait requests existed have none, and were played without them: replayed without)
-_OPTIONAL_ARRAYS = {"wait_requests": (23,)}
+_OPTIONAL_ARRAYS = {"wait_requests": (23,), "recovery": (23,)}
+# (the players' stamina recovery, whose fall below recover_init - 0.002 makes the current sender
+# say helios-base's recovery message outside play_on: it changes what else fits in the message)
 _FINITE = ("pos", "vel", "body", "neck", "focus")  # float arrays that must hold no NaN or inf
 _SIDECAR_KEYS = {"format": str, "version": int, "cycles": int, "sensor_seed": int, "params": dict}
 _HASH_KEY = "npz_sha256"  # written by write_episode, checked and dropped by read_episode
@@ -90,6 +92,7 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
     if talk:
         rec["heard_speaker"] = np.full(shape, -1, np.int8)
         rec["wait_requests"] = np.zeros(shape, bool)
+        rec["recovery"] = np.ones(shape)
 
     def snap(t: int) -> None:
         f = match.field
@@ -103,6 +106,7 @@ def record_game(config: MatchConfig | dict | None, seed: int, *, game_index: int
             rec["heard_speaker"][t] = match.audio.heard_speaker
             if match.wait_requests is not None:
                 rec["wait_requests"][t] = match.wait_requests
+            rec["recovery"][t] = match.energy.recovery
 
     snap(0)
     for t in range(1, t_total + 1):
@@ -336,7 +340,8 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
             audio.step(tracker, t, PLAY_MODES[int(a["play_mode"][t])] == "play_on", a["pos"][t], a["vel"][t],
                        a["body"][t], np.full(23, params.stamina_max), changed,
                        choices=a["heard_speaker"][t].astype(np.int64),
-                       wait=wait if wait is not None and wait.any() else None)
+                       wait=wait if wait is not None and wait.any() else None,
+                       recovery=a["recovery"][t] if "recovery" in a else None)
             out["heard_pos"][t] = audio.heard_pos[observers]
             out["heard_vel"][t] = audio.heard_vel[observers]
             out["heard_count"][t] = audio.heard_count[observers]
