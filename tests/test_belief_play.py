@@ -140,7 +140,9 @@ def test_imitation_reaches_the_teacher_with_dagger():
     kw = env_kwargs(200, 3, "last_seen")
     envs = VecNormalize(make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, seed=0, env_kwargs=kw))
     model = PPO("MlpPolicy", envs, n_steps=64, seed=0, verbose=0)
-    dagger(model, envs, kw, "wide_scan", cycles=2000, rounds=3, epochs=10, seed=1, log=lambda *_: None)
+    # 3000 cycles per round: with 2000 the clone sat at the threshold (0.89 after the wait-request and
+    # goalie messages moved the observations; 0.997 with 3000, whatever torch's seed)
+    dagger(model, envs, kw, "wide_scan", cycles=3000, rounds=3, epochs=10, seed=1, log=lambda *_: None)
     o, a = teacher_rollouts(kw, "wide_scan", 300, seed=99, learner=model, vec_normalize=envs)
     assert set(a[:, 0]) == {2} and set(a[:, 1]) <= {0, 2}  # the teacher: wide, neck -90 / +90
     with torch.no_grad():
