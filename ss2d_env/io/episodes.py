@@ -5,7 +5,10 @@ npz holds, for cycles 0..T, the true state of the 23 objects (ball, left_1..11, 
 global frame, float64 so that the sensor can be replayed bit for bit): ``pos`` (T+1, 23, 2) [m],
 ``vel`` [m/cycle], ``body``, ``neck`` (T+1, 23) [rad]; every player's ``view_width`` (0/1/2),
 ``focus`` (distance [m], direction [rad]) and ``saw`` (a see that cycle); ``play_mode`` (index
-into ``PLAY_MODES``) and ``score``. What each player saw is rebuilt exactly by
+into ``PLAY_MODES``) and ``score``; with communication, ``heard_speaker`` (whom each listener
+heard), ``wait_requests`` (who said helios-base's wait request) and ``recovery`` (the players'
+stamina recovery: it decides the recovery message), the last two optional (older episodes lack
+them and were played without those messages). What each player saw is rebuilt exactly by
 :func:`replay_observations`: the sidecar keeps the sensor's own random stream seed, and the
 sensor is a pure function of the state and that stream. The sidecar also holds the params,
 the teams, the seed, the game index and the package version.
