@@ -383,3 +383,34 @@ def test_the_buffer_rate_decides_between_two_cones(fn, k, want):
     would pick 0), k = 1 picks 0 (1 + 90 b would pick 40), k = 0.365 picks 0.
     """
     assert fn(**_case(_pair_with_ratio(k)))[0] == pytest.approx(want, abs=1e-9)
+
+
+@pytest.mark.skipif(not looking.AVAILABLE, reason="look_all needs numba (the match takes view_and_neck then)")
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_fused_look_equals_view_and_neck_with_look(seed):
+    """TeamPair.look_compiled (the match's hot path) against view_and_neck(look=Match._look_inputs(...))."""
+    from ss2d_env.core.commands import DASH, TURN
+    from ss2d_env.core.constants import COUNT_MAX
+
+    m = Match(MatchConfig(max_cycles=400), seed=seed)
+    rng = np.random.default_rng(seed)
+    checked = 0
+    while not m.done:
+        m.step()
+        if m.cycle % 37:
+            continue
+        f, tr = m.field, m.tracker
+        kind = rng.choice([DASH, TURN, 0], 23).astype(np.int8)
+        power = rng.uniform(-250.0, 250.0, 23)  # beyond the moment range: clipped
+        ball_dist = np.hypot(*(f.pos[1:] - f.pos[0]).T)
+        ball_dist[:4] = [m.pair.view_far[0], m.pair.view_near[0], 0.0, 200.0]  # at the thresholds
+        neck_deg = np.rad2deg(f.neck[1:])
+        want = m.pair.view_and_neck(ball_dist, neck_deg, m.view_width[1:], m.saw[1:],
+                                    look=m._look_inputs(kind, power))
+        got = m.pair.look_compiled(ball_dist, neck_deg, kind, power, f.pos, f.vel, f.body,
+                                   m.types.inertia_moment[1:], tr.pos, tr.vel, tr.pos_count, tr.seen_pos_count,
+                                   m.dir_counts.count, COUNT_MAX)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_allclose(got[1], want[1], rtol=0, atol=1e-9)
+        checked += 1
+    assert checked >= 10

@@ -272,8 +272,14 @@ class Match:
         kind[1:], power[1:], direction[1:] = k.ravel(), pw.ravel(), di.ravel()
         if ball_dist is None:
             ball_dist = np.hypot(*(f.pos[1:] - f.pos[BALL]).T)
-        rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:],
-                                         look=self._look_inputs(kind, power))
+        if KERNELS:
+            tr = self.tracker
+            rv, nm = self.pair.look_compiled(ball_dist, np.rad2deg(f.neck[1:]), kind, power, f.pos, f.vel, f.body,
+                                             self.types.inertia_moment[1:], tr.pos, tr.vel, tr.pos_count,
+                                             tr.seen_pos_count, self.dir_counts.count, COUNT_MAX)
+        else:
+            rv, nm = self.pair.view_and_neck(ball_dist, np.rad2deg(f.neck[1:]), self.view_width[1:], self.saw[1:],
+                                             look=self._look_inputs(kind, power))
         req_view[1:], neck_moment[1:] = rv, nm
         if view is not None:
             view = np.asarray(view)

@@ -36,7 +36,7 @@ import numpy as np
 from ..kernels import AVAILABLE, njit
 
 __all__ = ["SCAN_SIGMA", "N_CANDIDATES", "N_SECTORS", "DirCounts", "best_neck", "best_neck_numpy", "look_inputs",
-           "neck_targets"]
+           "neck_targets", "look_all"]
 
 SCAN_SIGMA = 20.0  # [m] distance scale of a player's value (exp(-d^2 / (2 * 20^2)))
 N_CANDIDATES = 37  # neck angles tried between the window's ends (librcsc: range / 36 steps)
@@ -389,3 +389,47 @@ def _dir_update_compiled(count, face_deg, half_width_deg, saw, cap, sector_centr
             for k in range(n_s):
                 if abs(_wrap1(sector_centres[k] - face)) < half_width_deg[i]:
                     count[i, k] = 0.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _look_compiled(ball_dist, view_far, view_near, half_table, pos, vel, body_rad, kind, power, turn_code,
+                   min_moment, max_moment, inertia_moment, tr_pos, tr_vel, tr_pos_count, tr_seen_count, dir_count,
+                   count_max, neck_min, neck_max, neck_deg, steps, sector_centres):  # pragma: no cover - compiled
+    n = ball_dist.shape[0]
+    req = np.empty(n, dtype=np.int8)
+    half = np.empty(n)
+    turn = np.empty(n)
+    for i in range(n):
+        d = ball_dist[i]
+        req[i] = 2 if d > view_far[i] else (1 if d > view_near[i] else 0)
+        half[i] = half_table[req[i]]
+        turn[i] = min(max(power[i + 1], min_moment), max_moment) if kind[i + 1] == turn_code else 0.0
+    target = _neck_targets_compiled(pos, vel, body_rad, turn, inertia_moment, tr_pos, tr_vel, tr_pos_count,
+                                    tr_seen_count, dir_count, count_max, half, neck_min, neck_max, steps,
+                                    sector_centres)
+    moment = np.empty(n)
+    for i in range(n):
+        moment[i] = min(max(target[i] - neck_deg[i], -180.0), 180.0)
+    return req, moment
+
+
+def look_all(ball_dist: np.ndarray, view_far: np.ndarray, view_near: np.ndarray, half_table_deg: np.ndarray,
+             pos: np.ndarray, vel: np.ndarray, body_rad: np.ndarray, kind: np.ndarray, power: np.ndarray,
+             turn_code: int, min_moment: float, max_moment: float, inertia_moment: np.ndarray, tr_pos: np.ndarray,
+             tr_vel: np.ndarray, tr_pos_count: np.ndarray, tr_seen_count: np.ndarray, dir_count: np.ndarray,
+             count_max: int, neck_min: float, neck_max: float, neck_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 22 players' view-width requests and turn_neck moments in one compiled call (the match's hot path).
+
+    What ``TeamPair.view_and_neck`` with ``look`` computes, and ``Match._look_inputs`` before it:
+    the width 2 beyond ``view_far`` [m] from the ball, 1 beyond ``view_near``, else 0; the half
+    cone of that width (``half_table_deg`` (3,) [deg]); each player's turn moment this cycle (its
+    ``power`` clipped to [min_moment, max_moment] where ``kind`` is ``turn_code``, else 0; ``kind``
+    and ``power`` (23,) in object order); :func:`neck_targets`; the moment ``clip(target -
+    neck_deg, -180, 180)`` [deg]. The other arguments as :func:`neck_targets`' (C-contiguous, the
+    match's dtypes). Returns (requests (22,) int8, moments (22,) [deg]). Needs numba
+    (``AVAILABLE``); the numpy path is ``view_and_neck`` itself.
+    """
+    return _look_compiled(ball_dist, view_far, view_near, half_table_deg, pos, vel, body_rad, kind, power,
+                          int(turn_code), float(min_moment), float(max_moment), inertia_moment, tr_pos, tr_vel,
+                          tr_pos_count, tr_seen_count, dir_count, int(count_max), float(neck_min), float(neck_max),
+                          neck_deg, _STEPS, _SECTOR_CENTRES)

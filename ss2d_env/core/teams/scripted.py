@@ -21,7 +21,7 @@ from ..kernels import AVAILABLE
 from ..params import ServerParams
 from ..sensor import half_cone_rad
 from .decide_kernel import decide_core, formation_targets
-from .looking import neck_targets
+from .looking import look_all, neck_targets
 
 _NO_BALL_VEL = np.zeros((2, 2))  # targets without a ball velocity: no shot rule (vx 0)
 
@@ -402,3 +402,19 @@ class TeamPair:
         target = self._scan_sign * amp
         target = np.where(ball_dist < 10.0, target * 0.5, target)  # keep the ball near when close
         return req, clip(target - neck_deg, -180.0, 180.0)
+
+    def look_compiled(self, ball_dist: np.ndarray, neck_deg: np.ndarray, kind: np.ndarray, power: np.ndarray,
+                      pos: np.ndarray, vel: np.ndarray, body_rad: np.ndarray, inertia_moment: np.ndarray,
+                      tr_pos: np.ndarray, tr_vel: np.ndarray, tr_pos_count: np.ndarray, tr_seen_count: np.ndarray,
+                      dir_count: np.ndarray, count_max: int) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`view_and_neck` with ``look`` in one compiled call (``looking.look_all``; numba needed).
+
+        ``kind``/``power`` (23,) are this cycle's body commands (the turn moment the neck choice
+        expects, as ``Match._look_inputs`` derives it); the other arrays as :func:`.looking.neck_targets`
+        takes them, C-contiguous as the match holds them. The same (requests, moments) as
+        :meth:`view_and_neck` (tested).
+        """
+        p = self.params
+        return look_all(ball_dist, self.view_far, self.view_near, self._half_deg, pos, vel, body_rad, kind, power,
+                        TURN, p.minmoment, p.maxmoment, inertia_moment, tr_pos, tr_vel, tr_pos_count, tr_seen_count,
+                        dir_count, count_max, p.minneckang, p.maxneckang, neck_deg)
