@@ -18,3 +18,16 @@ def shared_file(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"full recording not present: {path}")
     return path
+
+
+@pytest.fixture(params=["compiled", "reference"])
+def talk_path(request, monkeypatch):
+    """Run a talk/hearing test on the compiled kernels and on the numpy reference (``audio_kernels.ENABLED``)."""
+    from ss2d_env.core import audio_kernels as ak
+
+    if request.param == "compiled":
+        if not ak.AVAILABLE:
+            pytest.skip("numba not installed or SS2D_KERNELS=numpy")
+    else:
+        monkeypatch.setattr(ak, "ENABLED", False)
+    return request.param

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 from ss2d_env.core import audio_codec as ac
-from ss2d_env.core import audio_kernels as ak
 from ss2d_env.core import say_messages as sm
 from ss2d_env.core.audio import AudioChannel
 from ss2d_env.core.constants import COUNT_MAX
@@ -29,15 +28,6 @@ HALF_E = 0.555 / 2 + 1e-9  # [m] e's player grid
 HALF_G = 0.05 + 1e-9  # [m] the goalie's (and G's ball) 0.1 m grid
 
 
-@pytest.fixture(params=["compiled", "reference"])
-def path(request, monkeypatch):
-    """Run the test on the compiled kernels and on the numpy reference."""
-    if request.param == "compiled":
-        if not ak.AVAILABLE:
-            pytest.skip("numba not installed or SS2D_KERNELS=numpy")
-    else:
-        monkeypatch.setattr(ak, "ENABLED", False)
-    return request.param
 
 
 def obj(side: int, k: int) -> int:
@@ -115,7 +105,8 @@ def _g_scene(side, goalie_body_count=0, ball=(44.0, 2.0)):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_the_goalie_seen_near_its_goal_makes_a_non_sender_say_ball_and_goalie(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_the_goalie_seen_near_its_goal_makes_a_non_sender_say_ball_and_goalie(side):
     """shouldSayOpponentGoalie: seen now (number, body), 10.8 m away, x = 50 in (37, 52.5), the ball expected at
     (44.5, 2.2), 8.3 m from the goal (< 18): number 7 speaks, and the ball + player pair is ``G``.
 
@@ -140,7 +131,8 @@ def test_the_goalie_seen_near_its_goal_makes_a_non_sender_say_ball_and_goalie(pa
 
 @pytest.mark.parametrize("side", [0, 1])
 @pytest.mark.parametrize("change", ["body not seen now", "ball far from the goal"])
-def test_no_goalie_situation_no_say_from_a_non_sender(path, side, change):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_no_goalie_situation_no_say_from_a_non_sender(side, change):
     """The goalie's body seen last cycle (bodyCount 1), or the ball at x = 20 (34 m from the goal): 7 is quiet."""
     w, talk = _g_scene(side, **({"goalie_body_count": 1} if change == "body not seen now" else {"ball": (20.0, 2.0)}))
     assert w.say(talk, 8, True, 7) is None
@@ -169,7 +161,8 @@ def _e_scene(side, goalie_body_count=0, mate=True):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_ball_near_their_goal_and_goalie_seen_gives_goalie_and_first_teammate(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_ball_near_their_goal_and_goalie_seen_gives_goalie_and_first_teammate(side):
     """Ball x = 40 > 34, |y| < 20, the goalie seen now 11.2 m away: ``e`` with the first *teammate* of 15, 8, 10 (8).
 
     The goalie expected at (48, 3.1), body -30; number 8 expected at (38.2, 7.9) on e's 0.555 m grid; then the
@@ -190,14 +183,16 @@ def test_ball_near_their_goal_and_goalie_seen_gives_goalie_and_first_teammate(pa
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_without_the_goalies_body_seen_now_the_three_players_are_said(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_without_the_goalies_body_seen_now_the_three_players_are_said(side):
     w, talk = _e_scene(side, goalie_body_count=1)
     (r,) = sm.decode_say(w.say(talk, 6, True, 8), sender=8)
     assert [u for u, _ in r.players] == [15, 8, 10]
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_no_teammate_among_the_best_gives_the_goalie_alone(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_no_teammate_among_the_best_gives_the_goalie_alone(side):
     """Best objects 15 (1005.3) then the goalie (964.3), no teammate: ``g`` (goalie at (48, 3.1), -30) + stamina."""
     w, talk = _e_scene(side, mate=False)
     items = sm.decode_say(w.say(talk, 6, True, 8), sender=8)
@@ -213,14 +208,16 @@ def test_no_teammate_among_the_best_gives_the_goalie_alone(path, side):
     assert [u for u, _ in q.players] == [15, 12]  # the goalie's body not seen now: two players
 
 
-def test_a_wait_request_then_the_goalie_alone_then_stamina(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_a_wait_request_then_the_goalie_alone_then_stamina():
     """``w`` + ``g`` (5) + ``s`` = 8 characters, as real helios-base's ``wg....s.``."""
     w, talk = _e_scene(0, mate=False)
     text = w.say(talk, 6, False, 8, wait=_flags(0, 8))
     assert len(text) == 8 and _types(sm.decode_say(text, sender=8)) == ["WaitRequest", "Goalie", "Stamina"]
 
 
-def test_e_is_bounded_to_its_range(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_e_is_bounded_to_its_range():
     """The goalie at (50, 12) expected at (53, 20.5) is said at (52.9, 19.9), helios-base's bound (e / g never fail)."""
     w, talk = _e_scene(0)
     w.seen(8, 12, (50.0, 12.0), (3.0, 8.5), -30.0)
@@ -241,7 +238,8 @@ def _lone_scene(side, me_x):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_a_one_player_message_of_the_goalie_is_g_within_25_m(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_a_one_player_message_of_the_goalie_is_g_within_25_m(side):
     """The goalie alone (priority 1006 * exp(-631.25/1800) * 0.3 = 212.5): 15 m away -> ``g``; 26 m away -> ``P``."""
     w, talk = _lone_scene(side, 30.0)
     items = sm.decode_say(w.say(talk, 6, True, 8), sender=8)
@@ -262,7 +260,8 @@ def _rec(side, k, value):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_the_current_sender_says_its_low_recovery_outside_play_on(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_the_current_sender_says_its_low_recovery_outside_play_on(side):
     """Cycle 8, not play_on: number 9 is the sender; recovery 0.8 -> rate 0.6 -> index rint(43.8) = 44, heard as
     0.5 + 0.5 * 44/73 = 0.8014; then itself (P) and the stamina: ``r`` (2) + 4 + 2 = 8 characters."""
     w = World(side)
@@ -281,7 +280,8 @@ def test_the_current_sender_says_its_low_recovery_outside_play_on(path, side):
     (0.8, True, False),  # play_on: never
     (float("nan"), False, False),  # not known
 ])
-def test_recovery_threshold_and_play_mode(path, value, play_on, said):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_recovery_threshold_and_play_mode(value, play_on, said):
     w = World(0)
     w.tracker()
     k = 9 if not play_on else 10  # the sender at cycle 8
@@ -291,13 +291,15 @@ def test_recovery_threshold_and_play_mode(path, value, play_on, said):
         assert text[1] == ac.CHARSET[min(round((value - 0.5) / 0.5 * 73), 73)]
 
 
-def test_a_low_recovery_does_not_make_a_non_sender_speak(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_a_low_recovery_does_not_make_a_non_sender_speak():
     w = World(0)
     w.tracker()
     assert w.say(Talk(P), 8, False, 5, recovery=_rec(0, 5, 0.6)) is None
 
 
-def test_a_wait_request_then_recovery_then_two_of_three_players(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_a_wait_request_then_recovery_then_two_of_three_players():
     """A player with a wait request is its own current sender: ``w``, ``r``, then 7 characters: Q (R does not fit).
 
     Number 5 sees 7 (2 m from the ball), 10 (5 m), opponent 3 (10 m): as test_wait_requests' Q case; 1 + 2 + 7 =
@@ -316,7 +318,8 @@ def test_a_wait_request_then_recovery_then_two_of_three_players(path):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_recovery_then_the_ball_alone_is_b_then_stamina(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_recovery_then_the_ball_alone_is_b_then_stamina(side):
     """Order teammate 7 (1005.8), itself (999), the ball (504): ball only; after ``r`` B does not fit: ``b`` + ``s``."""
     w = World(side)
     w.me(9, (14.0, 5.0), (0.3, 0.1))
@@ -327,14 +330,16 @@ def test_recovery_then_the_ball_alone_is_b_then_stamina(path, side):
     assert len(text) == 10 and _types(sm.decode_say(text, sender=9)) == ["Recovery", "Ball", "Stamina"]
 
 
-def test_recovery_of_another_shape_is_refused(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_recovery_of_another_shape_is_refused():
     w = World(0)
     w.tracker()
     with pytest.raises(ValueError, match=r"recovery must be \(23,\)"):
         w.say(Talk(P), 8, False, 9, recovery=np.ones(22))
 
 
-def test_the_channel_passes_the_recovery_to_the_talk(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_the_channel_passes_the_recovery_to_the_talk():
     w = World(0)
     tr = w.tracker()
     args = (tr, 8, False, w.pos, w.vel, w.body, w.stamina, False)
@@ -354,7 +359,8 @@ def test_the_channel_passes_the_recovery_to_the_talk(path):
     (sm.GoalieAndPlayer((48.0, 3.1), -30.0, 8, (38.2, 7.9)), {12: (48.0, 3.1), 8: (38.2, 7.9)}),
     (sm.Goalie((45.3, -5.2), 10.0), {12: (45.3, -5.2)}),
 ])
-def test_the_heard_goalie_is_the_opponents_number_1_in_the_world_model(path, side, item, heard):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_the_heard_goalie_is_the_opponents_number_1_in_the_world_model(side, item, heard):
     """Number 9 says it, number 2 hears it: the goalie's slot (the opponents' unum 1) takes the heard position
     (global frame) with pos_count 1, as any heard player's; the recovery item before it carries no position."""
     ch = AudioChannel(P, np.random.default_rng(0))

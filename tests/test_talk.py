@@ -16,7 +16,10 @@ from ss2d_env.core import say_messages as sm
 from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.teams.talk import Talk, talk_priorities
-from ss2d_env.core.tracker import Tracker
+
+from .talk_world import seen as _seen
+from .talk_world import state as _state
+from .talk_world import tracker as _tracker
 
 P = ServerParams()
 NEG = -np.inf
@@ -44,28 +47,10 @@ def test_current_sender(side, cycle, play_on, ball_x, expected):
     assert Talk.current_sender(side, cycle, play_on, ball_x) == expected
 
 
-def _state():
-    """True state: players on a line at y = 30, far from everything the tests put near the ball."""
-    pos = np.zeros((23, 2))
-    for i in range(1, 23):
-        pos[i] = (-50.0 + 4.5 * i, 30.0)
-    return pos, np.zeros((23, 2)), np.where(np.arange(23) > 11, math.pi, 0.0), np.full(23, P.stamina_max)
 
 
-def _tracker(pos, vel, body):
-    tr = Tracker(P, np.arange(1, 23))
-    tr.set_self(pos, vel, body)
-    return tr
 
 
-def _seen(tr, observer, j, xy, v=(0.0, 0.0), body_deg=0.0):
-    """Observer (object index) saw object j this cycle, its number too, at xy [m] with v [m/cycle]."""
-    r = observer - 1
-    tr.pos[r, j] = xy
-    tr.vel[r, j] = v
-    tr.body[r, j] = math.radians(body_deg)
-    tr.counts[:, r, j] = 0
-    tr.ident[r, j] = True
 
 
 def _speakers(says):

@@ -8,12 +8,9 @@ already queued (9 characters left: no ``B``, no ``R``; ``b``, ``Q``, ``P``, then
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
-from ss2d_env.core import audio_kernels as ak
 from ss2d_env.core import say_messages as sm
 from ss2d_env.core.audio import AudioChannel
 from ss2d_env.core.constants import COUNT_MAX
@@ -22,6 +19,10 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.core.teams.talk import Talk, wait_behaviour, wait_requests
 from ss2d_env.core.tracker import Tracker
 
+from .talk_world import seen as _seen
+from .talk_world import state as _state
+from .talk_world import tracker as _tracker
+
 P = ServerParams()
 HALF_P = 0.63 / 2 + 1e-9  # [m] P/Q/R grid
 HALF_BALL = (105.0 / 1023.0 / 2 + 1e-9, 68.0 / 511.0 / 2 + 1e-9)  # [m] b's ball x, y
@@ -29,15 +30,6 @@ HALF_VEL = 3.0 / 31.0 / 2 + 1e-9  # [m/cycle]
 PATHS = ["compiled", "reference"]
 
 
-@pytest.fixture(params=PATHS)
-def path(request, monkeypatch):
-    """Run the test on the compiled kernels and on the numpy reference."""
-    if request.param == "compiled":
-        if not ak.AVAILABLE:
-            pytest.skip("numba not installed or SS2D_KERNELS=numpy")
-    else:
-        monkeypatch.setattr(ak, "ENABLED", False)
-    return request.param
 
 
 # ----------------------------------------------------------------------------- which behaviour
@@ -122,27 +114,10 @@ def test_unknown_behaviour_is_refused():
 
 # ----------------------------------------------------------------------------- the says
 
-def _state():
-    """True state: players on a line at y = 30, far from everything the tests put near the ball."""
-    pos = np.zeros((23, 2))
-    for i in range(1, 23):
-        pos[i] = (-50.0 + 4.5 * i, 30.0)
-    return pos, np.zeros((23, 2)), np.where(np.arange(23) > 11, math.pi, 0.0), np.full(23, P.stamina_max)
 
 
-def _tracker(pos, vel, body):
-    tr = Tracker(P, np.arange(1, 23))
-    tr.set_self(pos, vel, body)
-    return tr
 
 
-def _seen(tr, observer, j, xy, v=(0.0, 0.0), body_deg=0.0):
-    r = observer - 1
-    tr.pos[r, j] = xy
-    tr.vel[r, j] = v
-    tr.body[r, j] = math.radians(body_deg)
-    tr.counts[:, r, j] = 0
-    tr.ident[r, j] = True
 
 
 def _wait(*who):
@@ -155,7 +130,8 @@ def _types(items):
     return [type(i).__name__ for i in items]
 
 
-def test_wait_then_two_of_three_players_then_stamina(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_wait_then_two_of_three_players_then_stamina():
     """left_5 (not the sender: cycle 8 -> unum 9) sees teammates 7 (2 m from the ball), 10 (5 m), right_3 (10 m).
 
     Their priorities 1006 / 994 / 954 beat the ball's 504: three players, but R (10) does not fit
@@ -186,7 +162,8 @@ def test_wait_then_two_of_three_players_then_stamina(path):
     assert dict(says)[9] == dict(quiet)[9]  # the sender's own say is unchanged
 
 
-def test_wait_with_ball_and_player_says_the_player_only(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_wait_with_ball_and_player_says_the_player_only():
     """Teammate 7 (1006) then the ball (504): B does not fit after ``w`` -> P with 7, then s (7 characters).
 
     The ball is not said, so the team's memory of the ball is not updated.
@@ -211,7 +188,8 @@ def test_wait_with_ball_and_player_says_the_player_only(path):
 
 
 @pytest.mark.parametrize("side", [0, 1])
-def test_wait_with_the_ball_alone_says_b(path, side):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_wait_with_the_ball_alone_says_b(side):
     """Order 7 (1005.8), the speaker (999), the ball (504): ball only; after ``w`` it is ``b`` (no player).
 
     Ball at (10, 5) moving (1, -0.5) in the team's frame: b says (11, 4.5) and (0.94, -0.47);
@@ -236,7 +214,8 @@ def test_wait_with_the_ball_alone_says_b(path, side):
     np.testing.assert_array_equal(talk.last_said[side], told)
 
 
-def test_wait_with_nothing_to_say_is_w_and_stamina(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_wait_with_nothing_to_say_is_w_and_stamina():
     """The speaker said itself this cycle (priority 0) and knows nothing else: ``w`` + ``s``; NaN stamina: ``w``."""
     pos, vel, body, stamina = _state()
     tr = _tracker(pos, vel, body)
@@ -251,7 +230,7 @@ def test_wait_with_nothing_to_say_is_w_and_stamina(path):
 
 def test_wait_flags_of_another_shape_are_refused():
     pos, vel, body, stamina = _state()
-    with pytest.raises(ValueError, match=r"wait must be \(23,\) bool"):
+    with pytest.raises(ValueError, match=r"wait must be \(23,\) values"):
         Talk(P).decide(8, False, _tracker(pos, vel, body), pos, vel, body, False, stamina, np.zeros(22, bool))
 
 
@@ -263,7 +242,8 @@ def test_wait_flags_of_another_shape_are_refused():
     ([sm.WaitRequest(), sm.Ball((11.0, 4.5), (0.94, -0.47)), sm.Stamina(1.0, 8000.0)], {0: (11.0, 4.5)}),
     ([sm.WaitRequest(), sm.Stamina(1.0, 8000.0)], {}),
 ])
-def test_a_wait_request_carries_no_position_the_rest_is_heard(path, items, heard):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_a_wait_request_carries_no_position_the_rest_is_heard(items, heard):
     ch = AudioChannel(P, np.random.default_rng(0))
     ch.pending = [(9, sm.encode_say(items))]
     ch.pending_pos = np.zeros((23, 2))
@@ -278,7 +258,8 @@ def test_a_wait_request_carries_no_position_the_rest_is_heard(path, items, heard
         np.testing.assert_allclose(ch.heard_vel[2, 0], (0.94, -0.47), atol=HALF_VEL)
 
 
-def test_the_channel_passes_the_wait_flags_to_the_talk(path):
+@pytest.mark.usefixtures("talk_path")  # the compiled kernels and the numpy reference
+def test_the_channel_passes_the_wait_flags_to_the_talk():
     ch = AudioChannel(P, np.random.default_rng(0))
     tr = Tracker(P, np.arange(1, 23))
     pos = np.zeros((23, 2))

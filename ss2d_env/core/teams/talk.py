@@ -436,24 +436,24 @@ def velocity_changed(prev: np.ndarray, cur: np.ndarray, decay: float) -> np.ndar
     return (cs > ps + 0.1) | ((ps > 0.5) & (cs < ps * decay * 0.5)) | ((ps > 0.5) & (cs > 0.0) & (turn > 20.0))
 
 
+def _per_object(value, default: np.ndarray, dtype, what: str) -> np.ndarray:
+    """``value`` as a C-contiguous (23,) array of ``dtype`` (None: ``default``); a clear error for another shape."""
+    if value is None:
+        return default
+    arr = np.ascontiguousarray(value, dtype=dtype)
+    if arr.shape != (23,):
+        raise ValueError(f"{what} must be (23,) values per object index, got shape {arr.shape}")
+    return arr
+
+
 def _wait_flags(wait) -> np.ndarray:
-    """The (23,) bool wait-request flags (None: nobody); a clear error for another shape."""
-    if wait is None:
-        return _NO_WAIT
-    flags = np.ascontiguousarray(wait, dtype=np.bool_)
-    if flags.shape != (23,):
-        raise ValueError(f"wait must be (23,) bool flags per object index, got shape {flags.shape}")
-    return flags
+    """The (23,) bool wait-request flags (None: nobody)."""
+    return _per_object(wait, _NO_WAIT, np.bool_, "wait")
 
 
 def _recovery(recovery) -> np.ndarray:
-    """The (23,) float recovery per object index (None: not given, all NaN); a clear error for another shape."""
-    if recovery is None:
-        return _NO_RECOVERY
-    rec = np.ascontiguousarray(recovery, dtype=np.float64)
-    if rec.shape != (23,):
-        raise ValueError(f"recovery must be (23,) values per object index, got shape {rec.shape}")
-    return rec
+    """The (23,) float recovery per object index (None: not given, all NaN)."""
+    return _per_object(recovery, _NO_RECOVERY, np.float64, "recovery")
 
 
 def _norm(deg: float) -> float:
