@@ -30,7 +30,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ss2d_env.core import audio_kernels
 from ss2d_env.core.audio import AudioChannel
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.tracker import Tracker, TrackerState
@@ -115,24 +114,13 @@ def inputs():
         return {k: z[k] for k in z.files}
 
 
-@pytest.fixture(params=["compiled", "reference"])
-def path(request, monkeypatch):
-    """Both paths: the numba kernels (``core.audio_kernels``) and the numpy/Python reference."""
-    if request.param == "compiled":
-        if not audio_kernels.AVAILABLE:
-            pytest.skip("numba not installed or SS2D_KERNELS=numpy: only the reference path exists")
-    else:
-        monkeypatch.setattr(audio_kernels, "ENABLED", False)
-    return request.param
-
-
 @pytest.mark.parametrize("seed", SEEDS)
-def test_communication_path_reproduces_the_golden(inputs, seed, path):
+def test_communication_path_reproduces_the_golden(inputs, seed, talk_path):  # both paths (conftest)
     golden = json.loads(GOLDEN.read_text())[str(seed)]
     got = replay(inputs, f"s{seed}_")
     assert len(got) == len(golden)
     bad = next((t for t, (a, b) in enumerate(zip(got, golden, strict=True)) if a != b), None)
-    assert bad is None, f"seed {seed}, {path} path: differs from the golden from replayed cycle {bad}"
+    assert bad is None, f"seed {seed}, {talk_path} path: differs from the golden from replayed cycle {bad}"
 
 
 def test_recorded_inputs_make_the_channel_talk_and_hear(inputs):
