@@ -2,9 +2,10 @@
 
 The module is a dispatcher: each command's logic is a function in its subpackage. Commands:
 fidelity (the sensor against recorded rcssserver see messages), bench (speed), generate, train,
-benchmark, pipeline (the CYRUS estimation study), rcg (real game logs), view (view policies),
-demo (a short game). A user error (a bad value, a missing file, a missing optional package) is
-one line on stderr, "ss2d: error: ...", with exit status 2; an interrupt is exit status 130.
+benchmark, pipeline (the CYRUS estimation study), rcg (real game logs), style (team styles
+fitted from real logs), study (the domain-gap report), view (view policies), demo (a short game).
+A user error (a bad value, a missing file, a missing optional package) is one line on stderr,
+"ss2d: error: ...", with exit status 2; an interrupt is exit status 130.
 """
 
 from __future__ import annotations
@@ -352,6 +353,40 @@ def _rcg_stats(args) -> int:
     return 0
 
 
+def _style_fit(args) -> int:
+    from .io.paths import check_output_file
+    from .realgames.style_fit import fit_style, write_style
+
+    out = check_output_file(args.out, inputs=args.logs)
+    doc = fit_style(args.logs, args.team, bandwidth=args.bandwidth, base=args.base)
+    write_style(doc, out)
+    frames = doc["provenance"]["frames"]
+    waits = ", ".join(f"{k} {v}" for k, v in doc["set_play_wait"].items()) or "none"
+    print(f"ss2d style fit: {args.team} from {len(doc['provenance']['games'])} game(s), frames per group "
+          + ", ".join(f"{k} {v}" for k, v in frames.items()) + f"; set-play waits [cycles]: {waits}; wrote {out}"
+          + f" (play it with --teams style:{out},...)")
+    return 0
+
+
+def _style_compare(args) -> int:
+    from .realgames.style_stats import compare, format_compare
+
+    result = compare(args.a, args.b, team_a=args.team_a, team_b=args.team_b)
+    if args.plot:
+        from .realgames.style_stats import plot_compare, team_stats
+
+        plot_compare(team_stats(args.a, result["team_a"]), team_stats(args.b, result["team_b"]), args.plot)
+    print(json.dumps(result) if args.json else format_compare(result))
+    return 0
+
+
+def _study_gap(args) -> int:
+    from .study.gap import run_gap
+
+    return run_gap(args.sim, args.real, out=args.out, as_json=args.json, observers=args.observers,
+                   max_games=args.max_games)
+
+
 def _rcg_compare_beliefs(args) -> int:
     _require_for_estimators(args.estimators, "ss2d rcg compare-beliefs")
     from .realgames.compare_beliefs import compare_beliefs
@@ -513,7 +548,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--parts", type=positive_int, default=1, help="with --from-rcg: cut each (half) into N episodes")
     p.add_argument("--out", required=True, help="data folder (existing complete games are kept)")
     p.add_argument("--teams", type=_teams, default="possession,pressing",
-                   help=f"left,right scripted styles, of: {styles}")
+                   help=f"left,right team styles, of: {styles}, or style:PATH (a style fitted by ss2d style fit)")
     p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
     p.add_argument("--seed", type=int, default=0, help="seed of game 0 (game i uses a seed derived from it)")
     p.add_argument("--cycles", type=positive_int, default=None, help="cycles per game (default: 6000, a full game)")
@@ -652,6 +687,41 @@ def build_parser() -> argparse.ArgumentParser:
                    help="what the belief team's players estimate with")
     p.add_argument("--workers", type=positive_int, default=2, help="processes")
     p.add_argument("--out", default=None, help="output folder for goals.json, goals.md, goals.png")
+
+    style = _command(sub, "style", "team styles fitted from real game logs: fit, compare")
+    ssub = style.add_subparsers(dest="action", required=True, metavar="ACTION")
+    p = _command(ssub, "fit", "fit a team's style (formation per play mode, kick-off places, set-play waits) "
+                 "from its real game logs", _style_fit)
+    p.add_argument("logs", nargs="+", metavar="LOG",
+                   help="real game folders (truth.npz or raw/game.rcg.gz), .rcg[.gz] files or folders of them")
+    p.add_argument("--team", required=True,
+                   help="the team's name as logged (e.g. HELIOS, helios-base, CYRUS) or left/right")
+    p.add_argument("--out", required=True, help="the style file to write (JSON; play it as style:PATH)")
+    p.add_argument("--bandwidth", type=positive_float, default=6.0,
+                   help="[m] kernel width over ball positions of the formation regression")
+    p.add_argument("--base", choices=tuple(STYLES), default="possession",
+                   help="the scripted style whose other rules (ball play, chasers, views) the team keeps")
+    p = _command(ssub, "compare", "how a team plays in A against B: role positions per ball zone, play-mode "
+                 "shares, spread, speeds, passes", _style_compare)
+    p.add_argument("a", help="an episode folder (ss2d generate), real game folder(s) or .rcg files")
+    p.add_argument("b", help="the same kinds, typically the real logs")
+    p.add_argument("--team-a", default=None, help="team in A: a name as logged or left/right (episodes: left)")
+    p.add_argument("--team-b", default=None, help="team in B: a name as logged or left/right")
+    p.add_argument("--plot", default=None, metavar="PNG", help="also draw the role positions of A and B")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    study = _command(sub, "study", "the sim-to-real study: the domain-gap report")
+    stsub = study.add_subparsers(dest="action", required=True, metavar="ACTION")
+    p = _command(stsub, "gap", "the learned estimators' inputs and targets on simulated vs real games, "
+                 "feature by feature (Wasserstein-1 distances)", _study_gap)
+    p.add_argument("sim", help="episode folder of simulated games (ss2d generate)")
+    p.add_argument("real", nargs="+", metavar="REAL_GAME_DIR",
+                   help="real game folders (truth.npz + raw/) or episode folders of ss2d generate --from-rcg")
+    p.add_argument("--observers", type=_players, default=None,
+                   help="observers, e.g. l_9,r_9 (default: the real data's five field observers)")
+    p.add_argument("--max-games", type=positive_int, default=None, help="use only the first N simulated games")
+    p.add_argument("--out", default=None, help="folder for gap.json, gap.md and gap.png")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = _command(sub, "demo", "a short game: score, sensing statistics and a picture", _demo)
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles to play")

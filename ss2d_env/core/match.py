@@ -41,8 +41,9 @@ from .sense_body import COMMAND_COUNTERS, sense_body
 from .sensor import advance_see_counter, deg2rad, half_cone_rad
 from .stamina import recover_all, update_stamina
 from .teams.decide_kernel import side_frames
+from .teams.fitted import mode_group
 from .teams.looking import DirCounts
-from .teams.scripted import STYLES, ScriptedTeam, TeamPair
+from .teams.scripted import ScriptedTeam, TeamPair, known_style
 from .teams.talk import wait_behaviour, wait_requests
 from .tracker import Tracker
 
@@ -62,8 +63,8 @@ class MatchConfig:
     """Match settings. Accepts nested Mappings (spec JSON round trips)."""
 
     params: ServerParams = field(default_factory=ServerParams)
-    left_team: str = "possession"  # scripted style of the left team
-    right_team: str = "pressing"  # scripted style of the right team
+    left_team: str = "possession"  # scripted style of the left team, or style:PATH (a style fitted by ss2d style fit)
+    right_team: str = "pressing"  # scripted style of the right team, or style:PATH
     team_names: tuple = ("TeamA", "TeamB")
     sensor_mode: str = "quantize"  # "quantize" (default focus or focus point) or "gaussian"
     landmarks: bool = False  # also sense flags/goals/lines (for self-localisation studies)
@@ -76,8 +77,13 @@ class MatchConfig:
         if isinstance(self.params, dict):
             object.__setattr__(self, "params", ServerParams.from_mapping(self.params))
         for name in ("left_team", "right_team"):
-            if getattr(self, name) not in STYLES:
-                raise ValueError(f"MatchConfig.{name}: unknown style {getattr(self, name)!r}; known {sorted(STYLES)}")
+            try:
+                known = known_style(getattr(self, name))
+            except ValueError as exc:
+                raise ValueError(f"MatchConfig.{name}: {exc}") from None
+            if not known:
+                raise ValueError(f"MatchConfig.{name}: unknown style {getattr(self, name)!r}; known "
+                                 "possession, pressing, counter or style:PATH")
         if self.sensor_mode not in SENSOR_MODES:
             raise ValueError(f"MatchConfig.sensor_mode must be one of {SENSOR_MODES}, got {self.sensor_mode!r}")
         if len(self.team_names) != 2 or not all(isinstance(t, str) and t for t in self.team_names):
@@ -169,6 +175,7 @@ class Match:
         self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
         self.pair = TeamPair(self.teams)
         self.pair.set_types(self.types)
+        self.referee.set_play_waits = tuple(dict(t.style.set_play_wait) for t in self.teams)
         self.view_width = np.ones(N_OBJECTS, dtype=np.int64)  # normal (index 0 = ball unused)
         # the see counter runs before kick-off: random initial phase per player (SENSOR_NOTES 2.1)
         self.see_counter = self.rng.integers(0, 2, N_OBJECTS)
@@ -258,14 +265,15 @@ class Match:
         if set_play and ref.restart_side is not None:
             restart = ref.restart_side
             taker = _set_play_taker(ref, mates[restart], ball[restart])
+        group = self._mode_groups()
         k, pw, di = self.pair.decide(ball, ball_vel, mates, mates_vel, body, opp, self.rng,
                                      restart_side=restart, taker=taker,
-                                     taker_may_kick=ref.may_take())
+                                     taker_may_kick=ref.may_take(), group=group)
         ball_dist = None
         if self.hook is not None:
             def decide(b, bv, m, mv, bd, o):
                 return self.pair.decide(b, bv, m, mv, bd, o, self.rng, restart_side=restart, taker=taker,
-                                        taker_may_kick=ref.may_take())
+                                        taker_may_kick=ref.may_take(), group=group)
 
             self.hook.decide(self, decide, sign, body, k, pw, di)
             ball_dist = self.hook.ball_distance(self)
@@ -542,6 +550,13 @@ class Match:
         if self.hook is not None:
             self.hook.after_sense(self)
 
+    def _mode_groups(self) -> np.ndarray | None:
+        """(2,) each side's play-mode group (``teams.fitted.mode_group``) when a fitted style plays, else None."""
+        if not self.pair.use_fitted.any():
+            return None
+        mode = self.referee.play_mode
+        return np.array([mode_group(mode, 0), mode_group(mode, 1)], dtype=np.int64)
+
     def _wait_flags(self) -> np.ndarray | None:
         """helios-base's wait requests (23,) bool of the kicking team in its own set play, else None.
 
@@ -560,7 +575,7 @@ class Match:
         sign = _SIDE_SIGN
         ball = f.pos[BALL][None, :] * sign[:, 0]
         mates = f.pos[1:].reshape(2, 11, 2) * sign
-        target = self.pair.targets(ball, mates[::-1], f.vel[BALL][None, :] * sign[:, 0])[side]
+        target = self.pair.targets(ball, mates[::-1], f.vel[BALL][None, :] * sign[:, 0], self._mode_groups())[side]
         movers = np.ones(11, dtype=bool)
         movers[[0, _set_play_taker(ref, mates[side], ball[side])]] = False
         rows = slice(1 + 11 * side, 12 + 11 * side)

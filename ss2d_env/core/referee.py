@@ -44,6 +44,8 @@ class Referee:
         self.fouls = [0, 0]  # fouls called against each side
         self.yellow_cards = [0, 0]  # per side (a second yellow is not sent off: not modelled)
         self.goalie_free_kick = False  # the current free kick follows a goalie's catch (the goalie takes it)
+        # per side, the team's own waits by set-play kind (a fitted style's); missing kinds: SET_PLAY_WAIT
+        self.set_play_waits: tuple = ({}, {})
 
     @property
     def half(self) -> int:
@@ -53,7 +55,9 @@ class Referee:
     def may_take(self) -> bool:
         """True once the current set play has waited long enough for the taker to kick."""
         kind = self.play_mode.rsplit("_", 1)[0]
-        return self.mode_cycles >= SET_PLAY_WAIT.get(kind, 0)
+        own = self.set_play_waits[self.restart_side] if self.restart_side is not None else {}
+        wait = SET_PLAY_WAIT.get(kind, 0) if kind == "foul_charge" else own.get(kind, SET_PLAY_WAIT.get(kind, 0))
+        return self.mode_cycles >= wait
 
     def set_play(self) -> bool:
         """True during a restart where only ``restart_side`` may kick."""

@@ -42,11 +42,21 @@ def _writable_parent(path: Path) -> Path:
 
 
 def check_output_file(out: str | os.PathLike[str], inputs: Iterable[str | os.PathLike[str]] = ()) -> Path:
-    """An output file path that can be written and is none of ``inputs``; returns it as a Path."""
+    """An output file path that can be written and is none of ``inputs``; returns it as a Path.
+
+    An existing file inside an input folder counts as an input (the command may read it): refused.
+    """
     o = Path(out)
     if o.is_dir():
         raise ValueError(f"output {o} is a folder; give a file name")
+    inputs = list(inputs)
     check_not_input(o, inputs)
+    if o.exists():
+        for i in inputs:
+            ip = Path(i)
+            if ip.is_dir() and ip.resolve() in o.resolve().parents:
+                raise ValueError(f"output {o} is an existing file inside the input folder {ip}; choose another "
+                                 "output path")
     _writable_parent(o)
     if o.exists() and not os.access(o, os.W_OK):
         raise ValueError(f"cannot write {o}: the file is read-only")

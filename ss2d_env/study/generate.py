@@ -41,7 +41,8 @@ import numpy as np
 from tqdm import tqdm
 
 from ss2d_env.core.match import MatchConfig
-from ss2d_env.core.teams.scripted import STYLES
+from ss2d_env.core.teams.fitted import is_style_name, style_digest
+from ss2d_env.core.teams.scripted import STYLES, known_style
 from ss2d_env.io.atomic import atomic_write_text, clean_temp_files
 from ss2d_env.io.episodes import EPISODE_VERSION, check_episode, record_game, write_episode
 from ss2d_env.io.lock import folder_lock
@@ -118,15 +119,18 @@ def game_seed(seed: int, index: int) -> int:
 
 
 def parse_teams(text: str) -> tuple[str, str]:
-    """``"possession,pressing"`` -> the two style names (checked; an unknown one lists the known)."""
+    """``"possession,pressing"`` -> the two style names (checked; an unknown one lists the known).
+
+    A style fitted from real logs is ``style:PATH`` (``ss2d style fit``); its file must load.
+    """
     if not isinstance(text, str):
         raise ValueError(f"teams must be a string 'left,right', got {text!r}")
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 2 or not all(parts):
         raise ValueError(f"--teams must be two styles separated by a comma, got {text!r}")
     for p in parts:
-        if p not in STYLES:
-            raise ValueError(f"unknown team style {p!r}; known: {sorted(STYLES)}")
+        if not known_style(p):
+            raise ValueError(f"unknown team style {p!r}; known: {sorted(STYLES)} or style:PATH (ss2d style fit)")
     return parts[0], parts[1]
 
 
@@ -145,6 +149,8 @@ def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None, commu
     ident = {"kind": KIND, "version": EPISODE_VERSION, "package_version": __version__, "seed": int(seed),
              "cycles": int(config.max_cycles or config.params.game_cycles), "teams": list(teams),
              "communication": bool(communication), "params": dataclasses.asdict(config.params)}
+    if any(is_style_name(t) for t in teams):  # a fitted style is its file's content: a changed file is another data set
+        ident["style_sha256"] = [style_digest(t) if is_style_name(t) else None for t in teams]
     return json.loads(json.dumps(ident))
 
 

@@ -37,9 +37,34 @@ def _clip(x, lo, hi):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty):  # pragma: no cover
-    """Side ``s``'s formation targets (own frame) into ``tx``, ``ty`` (11,): ``TeamPair.targets``' rule."""
+def _grid_value(grid, geom, n, s, g, i, k, bx, by):  # pragma: no cover - compiled; fitted.bilinear
+    """Bilinear value ``k`` of side ``s``'s fitted table (group ``g``, player ``i``) at ball (bx, by)."""
+    nx, ny = n[s, 0], n[s, 1]
+    fx = min(max((bx - geom[s, 0]) / geom[s, 1], 0.0), nx - 1.0)
+    fy = min(max((by - geom[s, 2]) / geom[s, 3], 0.0), ny - 1.0)
+    a = min(int(fx), nx - 2)
+    b = min(int(fy), ny - 2)
+    u, v = fx - a, fy - b
+    return ((1 - u) * (1 - v) * grid[s, g, i, a, b, k] + u * (1 - v) * grid[s, g, i, a + 1, b, k]
+            + (1 - u) * v * grid[s, g, i, a, b + 1, k] + u * v * grid[s, g, i, a + 1, b + 1, k])
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, fitted, tx,
+                  ty):  # pragma: no cover - compiled
+    """Side ``s``'s formation targets (own frame) into ``tx``, ``ty`` (11,): ``TeamPair.targets``' rule.
+
+    ``fitted`` = (use (2,) bool, group (2,) int64, table (2, 4, 11, nx, ny, 2), geometry (2, 4) x0 dx y0 dy,
+    sizes (2, 2) nx ny): a side with ``use`` reads its places from its fitted table (``teams.fitted``).
+    """
     bx, by = ball_pos[s, 0], ball_pos[s, 1]
+    use, group, grid, geom, n = fitted
+    if use[s]:
+        for i in range(11):
+            tx[i] = _clip(_grid_value(grid, geom, n, s, group[s], i, 0, bx, by), -52.0, 52.0)
+            ty[i] = _clip(_grid_value(grid, geom, n, s, group[s], i, 1, bx, by), -33.5, 33.5)
+        _goalie_shot(s, ball_pos, ball_vel, tx, ty)
+        return
     # the second-last opponent's x: the second largest of 11
     first, second = -np.inf, -np.inf
     for j in range(11):
@@ -64,6 +89,13 @@ def _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line
         ty[i] = _clip(ty[i], -32.0, 32.0)
     tx[0] = -50.5 + _clip((bx + 40.0) * 0.05, 0.0, 3.0)
     ty[0] = _clip(by * 0.25, -6.0, 6.0)
+    _goalie_shot(s, ball_pos, ball_vel, tx, ty)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _goalie_shot(s, ball_pos, ball_vel, tx, ty):  # pragma: no cover - compiled
+    """On a shot (the ball fast towards the own goal), the goalie's target moves to where it crosses its line."""
+    bx, by = ball_pos[s, 0], ball_pos[s, 1]
     vx = ball_vel[s, 0]
     if vx < -0.5 and bx < -20.0:
         cross_y = by + ball_vel[s, 1] * (tx[0] - bx) / vx
@@ -73,7 +105,7 @@ def _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def decide_core(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, home, follow_x, follow_y,
-                line_offset, n_chasers, press_from_x, dash_power, walk_gain, kickable_area, inertia_moment,
+                line_offset, fitted, n_chasers, press_from_x, dash_power, walk_gain, kickable_area, inertia_moment,
                 idle_turn_tol, restart_side, taker, taker_may_kick, catch_reach, opp_kick_area, tackle_dist,
                 tackle_width, foul_exponent):  # pragma: no cover - compiled
     """(kind (2, 11) int8, power (2, 11), direction (2, 11), can (2, 11) bool): see the module docstring.
@@ -89,7 +121,7 @@ def decide_core(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, h
         # formation targets (TeamPair.targets)
         tx = np.empty(11)
         ty = np.empty(11)
-        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty)
+        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, fitted, tx, ty)
         # chasers: the nearest non-goalies to the ball in 3 cycles
         fx, fy = bx + ball_vel[s, 0] * 3.0, by + ball_vel[s, 1] * 3.0
         dfut = np.empty(11)
@@ -196,17 +228,17 @@ def side_frames(pos, vel, body):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def formation_targets(ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset):  # pragma: no cover
+def formation_targets(ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, fitted):  # pragma: no cover
     """(2, 11, 2) both teams' formation targets [m, own frames]: ``TeamPair.targets``, compiled.
 
     The inputs as :func:`decide_core` takes them (own frames: ball (2, 2), its velocity (2, 2),
-    the other team (2, 11, 2); the teams' style arrays).
+    the other team (2, 11, 2); the teams' style arrays; ``fitted`` the fitted tables' tuple).
     """
     out = np.empty((2, 11, 2))
     tx = np.empty(11)
     ty = np.empty(11)
     for s in range(2):
-        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, tx, ty)
+        _side_targets(s, ball_pos, ball_vel, opp_pos, home, follow_x, follow_y, line_offset, fitted, tx, ty)
         for i in range(11):
             out[s, i, 0], out[s, i, 1] = tx[i], ty[i]
     return out

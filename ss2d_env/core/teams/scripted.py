@@ -10,7 +10,7 @@ width from the ball distance (``View_Tactical``) and a neck sweeping across the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,11 +21,12 @@ from ..kernels import AVAILABLE
 from ..params import ServerParams
 from ..sensor import half_cone_rad
 from .decide_kernel import decide_core, formation_targets
+from .fitted import MODE_GROUPS
 from .looking import look_all, neck_targets
 
 _NO_BALL_VEL = np.zeros((2, 2))  # targets without a ball velocity: no shot rule (vx 0)
 
-__all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair"]
+__all__ = ["TeamStyle", "STYLES", "ScriptedTeam", "TeamView", "TeamPair", "resolve_style", "known_style"]
 
 # home positions (own frame, attacking +x) for kick-off and open play before the ball shift
 _F433 = np.array([
@@ -61,6 +62,11 @@ class TeamStyle:
     view_wide_beyond: float = 30.0  # [m] ... above which it is wide (normal in between)
     walk_gain: float = 14.0  # dash power per metre to the target (walk near, run far)
     press_from_x: float = -60.0  # [m, own frame] extra chasers only when the ball is beyond this
+    # a style fitted from real logs (``teams.fitted``, ``style:PATH``): the formation tables per play-mode
+    # group, the kick-off places and the set-play waits; None / empty for the scripted styles
+    fitted: object = field(default=None, compare=False, repr=False)
+    kickoff: tuple = ()  # (11, 2) kick-off places [m, own frame]; empty: from the formation
+    set_play_wait: tuple = ()  # ((kind, cycles), ...) the team's own set plays; empty: the referee's defaults
 
 
 STYLES = {
@@ -72,6 +78,27 @@ STYLES = {
     "counter": TeamStyle("counter", tuple(map(tuple, _F532)), 0.45, 0.30, 1, 25.0, 0.9, 1.0,
                          line_offset=-4.0, walk_gain=15.0, view_narrow_within=16.5, view_wide_beyond=32.0),
 }
+
+
+def resolve_style(name: str) -> TeamStyle:
+    """The :class:`TeamStyle` of a scripted style name or of ``style:PATH`` (a fitted style file)."""
+    from .fitted import is_style_name, load_style
+
+    if is_style_name(name):
+        return load_style(name)
+    if name not in STYLES:
+        raise ValueError(f"unknown team style {name!r}; known: {sorted(STYLES)} or style:PATH (a fitted style)")
+    return STYLES[name]
+
+
+def known_style(name) -> bool:
+    """True for a scripted style name or a ``style:PATH`` whose file loads (else the load's ValueError is raised)."""
+    from .fitted import is_style_name
+
+    if is_style_name(name):
+        resolve_style(name)
+        return True
+    return name in STYLES
 
 
 @dataclass
@@ -91,9 +118,7 @@ class ScriptedTeam:
 
     def __init__(self, style: str | TeamStyle, params: ServerParams) -> None:
         if isinstance(style, str):
-            if style not in STYLES:
-                raise ValueError(f"unknown team style {style!r}; known: {sorted(STYLES)}")
-            style = STYLES[style]
+            style = resolve_style(style)
         self.style = style
         self.params = params
         self.home = np.asarray(style.formation, dtype=np.float64)
@@ -110,6 +135,8 @@ class ScriptedTeam:
 
     def kickoff_positions(self) -> np.ndarray:
         """(11, 2) kick-off positions, own frame, all in the own half."""
+        if self.style.kickoff:
+            return np.minimum(np.array(self.style.kickoff, dtype=np.float64), [-1.0, np.inf])
         pos = self.home.copy()
         pos[:, 0] = np.minimum(pos[:, 0] * 0.9, -1.0)
         return pos
@@ -194,12 +221,36 @@ class TeamPair:
         self._dash_power = self.dash_power[:, 0].astype(np.float64)
         self._walk_gain = self.walk_gain[:, 0].astype(np.float64)
         self.press_from_x = self.press_from_x.astype(np.float64)
+        self._fitted_tables(teams)
         self._catch_reach = catch_reach(teams[0].params)
         self._half_deg = np.rad2deg(half_cone_rad(np.arange(3), teams[0].params))  # half cone per width [deg]
         self.idle_turn_tol = 30.0  # [deg] an idle player turns to the ball when it is further off its body
         p = self.params
         self.kickable_area = np.full((2, 11), p.player_size + p.ball_size + p.kickable_margin)  # [m]
         self.inertia_moment = np.full((2, 11), p.inertia_moment)
+
+    def _fitted_tables(self, teams) -> None:
+        """The fitted styles' formation tables as the compiled kernel takes them (zeros for a scripted side)."""
+        fitted = [t.style.fitted for t in teams]
+        self.use_fitted = np.array([f is not None for f in fitted])
+        nx = max([f.nx for f in fitted if f is not None], default=2)
+        ny = max([f.ny for f in fitted if f is not None], default=2)
+        table = np.zeros((2, len(MODE_GROUPS), 11, nx, ny, 2))
+        geom = np.ones((2, 4))
+        sizes = np.full((2, 2), 2, dtype=np.int64)
+        for s, f in enumerate(fitted):
+            if f is not None:
+                table[s, :, :, : f.nx, : f.ny] = f.table
+                geom[s] = (f.x0, f.dx, f.y0, f.dy)
+                sizes[s] = (f.nx, f.ny)
+        self._fitted = (self.use_fitted, np.zeros(2, dtype=np.int64), table, geom, sizes)
+        self._fitted_py = fitted
+
+    def _fitted_for(self, group) -> tuple:
+        """The kernel's fitted tuple with this cycle's play-mode groups (2,) (None: play_on for both)."""
+        use, _, table, geom, sizes = self._fitted
+        g = np.zeros(2, dtype=np.int64) if group is None else np.ascontiguousarray(group, dtype=np.int64)
+        return use, g, table, geom, sizes
 
     def set_types(self, types) -> None:
         """Use the players' heterogeneous types (a ``core.player_types.TypeArrays``, object order)."""
@@ -211,8 +262,12 @@ class TeamPair:
             (types.player_size[1:] + p.ball_size + types.kickable_margin[1:]).reshape(2, 11), dtype=np.float64)
         self.inertia_moment = np.ascontiguousarray(types.inertia_moment[1:].reshape(2, 11), dtype=np.float64)
 
-    def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
+    def targets(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None,
+                group=None) -> np.ndarray:
         """Formation targets (2, 11, 2) shifted with the ball (own frames).
+
+        ``group`` (2,): each side's play-mode group (``teams.fitted.MODE_GROUPS``; None: play_on),
+        which a fitted style's tables depend on (the scripted styles ignore it).
 
         Compiled (``decide_kernel.formation_targets``, the rule :meth:`decide`'s kernel uses) unless
         the kernels are off; :meth:`targets_numpy` is the reference (the same values).
@@ -221,10 +276,11 @@ class TeamPair:
             f64, c = np.float64, np.ascontiguousarray
             bv = _NO_BALL_VEL if ball_vel is None else c(ball_vel, f64)
             return formation_targets(c(ball, f64), bv, c(opp, f64), self.home, self._follow_x, self._follow_y,
-                                     self._line_offset)
-        return self.targets_numpy(ball, opp, ball_vel)
+                                     self._line_offset, self._fitted_for(group))
+        return self.targets_numpy(ball, opp, ball_vel, group)
 
-    def targets_numpy(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None) -> np.ndarray:
+    def targets_numpy(self, ball: np.ndarray, opp: np.ndarray, ball_vel: np.ndarray | None = None,
+                      group=None) -> np.ndarray:
         """:meth:`targets` in numpy (without ``ball_vel``: no shot rule for the goalie)."""
         t = self.home.copy()
         bx, by = ball[:, 0:1], ball[:, 1:2]
@@ -245,12 +301,25 @@ class TeamPair:
             with np.errstate(divide="ignore", invalid="ignore"):
                 cross_y = by[:, 0] + ball_vel[:, 1] * (t[:, 0, 0] - bx[:, 0]) / vx
             t[:, 0, 1] = np.where(shot & (np.abs(cross_y) < 9.0), cross_y, t[:, 0, 1])
+        for s, f in enumerate(self._fitted_py):
+            if f is None:
+                continue
+            g = 0 if group is None else int(group[s])
+            t[s] = f.targets(g, ball[s])
+            t[s, :, 0] = clip(t[s, :, 0], -52.0, 52.0)
+            t[s, :, 1] = clip(t[s, :, 1], -33.5, 33.5)
+            if ball_vel is not None and ball_vel[s, 0] < -0.5 and ball[s, 0] < -20.0:
+                cross_y = ball[s, 1] + ball_vel[s, 1] * (t[s, 0, 0] - ball[s, 0]) / ball_vel[s, 0]
+                if abs(cross_y) < 9.0:
+                    t[s, 0, 1] = cross_y
         return t
 
     def decide(self, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
                rng: np.random.Generator, *, restart_side: int | None = None, taker=None,
-               taker_may_kick: bool = True):
+               taker_may_kick: bool = True, group=None):
         """Commands (kind, power, direction), each (2, 11), protocol units.
+
+        ``group`` (2,): each side's play-mode group (fitted styles' tables; None: play_on).
 
         ``restart_side``: the side taking a set play (None in play_on); ``taker``: its player;
         ``taker_may_kick``: False while the set play's waiting time runs. The vectorised part
@@ -260,11 +329,13 @@ class TeamPair:
         """
         if not AVAILABLE:
             return self.decide_numpy(ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos, rng,
-                                     restart_side=restart_side, taker=taker, taker_may_kick=taker_may_kick)
+                                     restart_side=restart_side, taker=taker, taker_may_kick=taker_may_kick,
+                                     group=group)
         p, f64, c = self.params, np.float64, np.ascontiguousarray
         kind, power, direction, can = decide_core(
             c(ball_pos, f64), c(ball_vel, f64), c(mates_pos, f64), c(mates_vel, f64), c(mates_body, f64),
-            c(opp_pos, f64), self.home, self._follow_x, self._follow_y, self._line_offset, self._n_chasers,
+            c(opp_pos, f64), self.home, self._follow_x, self._follow_y, self._line_offset, self._fitted_for(group),
+            self._n_chasers,
             self.press_from_x, self._dash_power, self._walk_gain, self.kickable_area, self.inertia_moment,
             float(self.idle_turn_tol), -1 if restart_side is None else int(restart_side),
             -1 if taker is None else int(taker), bool(taker_may_kick), self._catch_reach,
@@ -290,11 +361,11 @@ class TeamPair:
 
     def decide_numpy(self, ball_pos, ball_vel, mates_pos, mates_vel, mates_body, opp_pos,
                      rng: np.random.Generator, *, restart_side: int | None = None, taker=None,
-                     taker_may_kick: bool = True):
+                     taker_may_kick: bool = True, group=None):
         """:meth:`decide` in numpy (the reference of the compiled kernel)."""
         p = self.params
         kind = np.full((2, 11), DASH, dtype=np.int8)
-        target = self.targets_numpy(ball_pos, opp_pos, ball_vel)
+        target = self.targets_numpy(ball_pos, opp_pos, ball_vel, group)
         rel_ball = ball_pos[:, None, :] - mates_pos
         dball = np.hypot(rel_ball[..., 0], rel_ball[..., 1])
         future = ball_pos + ball_vel * 3.0
