@@ -76,7 +76,7 @@ def fit_style(paths, team: str, *, bandwidth: float = 6.0, prior_weight: float =
     play_on = group == PLAY_ON
     tables = {}
     wide_prior = _nw(nodes, ball[play_on], mates[play_on], ~chaser[play_on], _WIDE, prior_weight,
-                     prior=np.broadcast_to(_mean(mates[play_on]), (*nodes.shape[:2], 11, 2)))
+                     prior=np.broadcast_to(_mean(mates[play_on], ~chaser[play_on]), (*nodes.shape[:2], 11, 2)))
     tables["play_on"] = _nw(nodes, ball[play_on], mates[play_on], ~chaser[play_on], bandwidth, prior_weight,
                             prior=wide_prior)
     for gi, name in enumerate(MODE_GROUPS):
@@ -121,7 +121,9 @@ def _is_style_file(path: Path) -> bool:
     return head.lstrip().startswith(b"{") and STYLE_FORMAT.encode() in head
 
 
-def _sha256(path: str) -> str:
+def _sha256(path: str) -> str | None:
+    if not Path(path).is_file():
+        return None
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
@@ -135,8 +137,14 @@ def _nodes(grid: dict) -> np.ndarray:
     return np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
 
 
-def _mean(mates: np.ndarray) -> np.ndarray:
-    return mates.mean(axis=0) if len(mates) else np.zeros((11, 2))
+def _mean(mates: np.ndarray, use: np.ndarray | None = None) -> np.ndarray:
+    """(11, 2) each player's mean place over the frames ``use`` (M, 11) marks (all by default)."""
+    if use is None:
+        use = np.ones(mates.shape[:2], dtype=bool)
+    w = use.astype(np.float64)
+    n = w.sum(axis=0)
+    mean = np.einsum("mi,mik->ik", w, mates) / np.maximum(n, 1.0)[:, None]
+    return np.where((n > 0)[:, None], mean, 0.0)
 
 
 def _nw(nodes, ball, mates, use, h: float, k: float, *, prior) -> np.ndarray:
