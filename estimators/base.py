@@ -134,6 +134,7 @@ REGISTRY: dict[str, EstimatorEntry] = {
     "last_seen": EstimatorEntry("estimators.last_seen:LastSeen"),
     "helios": EstimatorEntry("estimators.helios:Helios"),
     "kalman": EstimatorEntry("estimators.kalman:Kalman"),
+    "cyrus2024": EstimatorEntry("estimators.cyrus2024:Cyrus2024"),
     "dnn": EstimatorEntry("estimators.learned.dnn:DNNEstimator", needs_checkpoint=True),
     "lstm": EstimatorEntry("estimators.learned.lstm:LSTMEstimator", needs_checkpoint=True),
     "joint": EstimatorEntry("estimators.learned.joint:JointEstimator", needs_checkpoint=True),
