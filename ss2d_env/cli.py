@@ -369,13 +369,12 @@ def _style_fit(args) -> int:
 
 
 def _style_compare(args) -> int:
-    from .realgames.style_stats import compare, format_compare
+    from .realgames.style_stats import compare, format_compare, plot_compare, team_stats
 
-    result = compare(args.a, args.b, team_a=args.team_a, team_b=args.team_b)
+    stats_a, stats_b = team_stats(args.a, args.team_a), team_stats(args.b, args.team_b)
+    result = compare(stats_a, stats_b)
     if args.plot:
-        from .realgames.style_stats import plot_compare, team_stats
-
-        plot_compare(team_stats(args.a, result["team_a"]), team_stats(args.b, result["team_b"]), args.plot)
+        plot_compare(stats_a, stats_b, args.plot)
     print(json.dumps(result) if args.json else format_compare(result))
     return 0
 

@@ -112,7 +112,7 @@ def test_the_chaser_is_left_out_of_the_formation(monkeypatch):
     assert np.allclose(table[4], _places()[4], atol=0.051)
 
 
-def test_a_ball_dependent_place_is_recovered_in_the_middle_of_the_field(monkeypatch):
+def test_a_ball_dependent_place_is_recovered_in_the_middle_of_the_field(monkeypatch, tmp_path):
     n = 6000
     game = _synthetic_game(n, teams=("HELIOS_L", "OTHER"), seed=3)
     # unum 7 stands 10 m behind the ball and halfway across (own frame = global for the left);
@@ -121,7 +121,7 @@ def test_a_ball_dependent_place_is_recovered_in_the_middle_of_the_field(monkeypa
     game.players[:, 6, 0] = game.ball[:, 0] - 10.0
     game.players[:, 6, 1] = 0.5 * game.ball[:, 1]
     monkeypatch.setattr("ss2d_env.realgames.style_fit.load_games", lambda p: [game])
-    style = load_style_from(fit_style(["x"], "helios", bandwidth=4.0), Path("/tmp") / "ss2d_test_style.json")
+    style = load_style_from(fit_style(["x"], "helios", bandwidth=4.0), tmp_path / "style.json")
     for bx, by in [(0.0, 0.0), (12.0, -8.0), (-20.0, 10.0)]:
         place = style.fitted.targets(PLAY_ON, (bx, by))[6]
         assert place == pytest.approx([bx - 10.0, 0.5 * by], abs=0.6)
@@ -302,3 +302,14 @@ def test_style_fit_never_overwrites_an_input_or_another_file(tmp_path, capsys):
     assert main(["style", "fit", str(log), "--team", "HELIOS", "--out", str(other)]) == 2
     assert "not a team style file" in capsys.readouterr().err
     assert other.read_text() == '{"mine": 1}'
+
+
+def test_the_style_file_names_the_scripted_bases_and_fields():
+    from dataclasses import fields
+
+    from ss2d_env.core.teams.fitted import SCRIPTED_STYLES, STYLE_OVERRIDES
+    from ss2d_env.core.teams.scripted import STYLES, TeamStyle
+
+    assert set(SCRIPTED_STYLES) == set(STYLES)
+    numbers = {f.name for f in fields(TeamStyle)} - {"name", "formation", "fitted", "kickoff", "set_play_wait"}
+    assert set(STYLE_OVERRIDES) == numbers

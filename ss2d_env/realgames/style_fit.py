@@ -13,6 +13,7 @@ plays (helios-base against itself gives two sides a game):
   scripted chase rule plays that part. This is the regression that a formation editor's
   Delaunay-triangulated ball-position samples express; no formation file is read.
 - **kick-off places**: the mean place of each unum in the first frame of each kick-off.
+- **movement**: ``walk_gain`` :data:`WALK_GAIN`, calibrated once on helios-base's speed percentiles.
 - **set-play waits**: per kind (kick_in, corner_kick, goal_kick, free_kick, kick_off ...), the
   median length [frames] of the team's own set plays of that kind, less ``TAKE_CYCLES`` (the
   taker's own approach and kick, which the match plays), capped at ``MAX_WAIT``.
@@ -39,6 +40,10 @@ GRID = {"x0": -52.5, "x1": 52.5, "nx": 22, "y0": -34.0, "y1": 34.0, "ny": 15}  #
 TAKE_CYCLES = 3  # [cycles] what a set play lasts after the wait: the taker's last steps and its kick
 MAX_WAIT = 90  # [cycles] below the referee's drop-ball time (100)
 _WIDE = 15.0  # [m] the bandwidth of the play_on prior
+# [dash power per metre to the target] helios-base's players keep moving with the ball: the scripted
+# walk_gain (14) leaves ours standing (speed p50 0.103 m/cycle against the real 0.176, game0); 40
+# gives 0.160 (p90 0.292 vs 0.321), 100 gives 0.167 but spreads the roles more (docs/sim2real.md)
+WALK_GAIN = 40.0
 
 
 def fit_style(paths, team: str, *, bandwidth: float = 6.0, prior_weight: float = 10.0, base: str = "possession",
@@ -91,7 +96,7 @@ def fit_style(paths, team: str, *, bandwidth: float = 6.0, prior_weight: float =
         "formation": {name: _rounded(tables[name].transpose(2, 0, 1, 3)) for name in MODE_GROUPS},
         "kickoff_positions": _rounded(_kickoff(views)),
         "set_play_wait": _waits(views),
-        "style": {},
+        "style": {"walk_gain": WALK_GAIN},
         "provenance": {"command": command or " ".join(["ss2d", *sys.argv[1:]]), "games": sources,
                        "frames": frames, "bandwidth_m": bandwidth, "prior_weight": prior_weight,
                        "take_cycles": TAKE_CYCLES, "chaser_rule": "the team's nearest player to the ball left out"},

@@ -27,14 +27,14 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import fields, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 __all__ = ["MODE_GROUPS", "PLAY_ON", "OWN_SET_PLAY", "OPP_SET_PLAY", "KICK_OFF", "STYLE_PREFIX", "STYLE_FORMAT",
            "load_style", "style_path", "is_style_name", "mode_group", "bilinear", "style_digest",
-           "SET_PLAY_KINDS", "FittedFormation"]
+           "SET_PLAY_KINDS", "FittedFormation", "FittedStyle", "SCRIPTED_STYLES", "STYLE_OVERRIDES"]
 
 PLAY_ON, OWN_SET_PLAY, OPP_SET_PLAY, KICK_OFF = 0, 1, 2, 3
 MODE_GROUPS = ("play_on", "own_set_play", "opp_set_play", "kick_off")
@@ -49,6 +49,10 @@ _OFFENCES = ("foul_charge", "foul_push", "foul_multiple_attack", "foul_ballout",
 _KICK_OFF_KINDS = ("kick_off", "goal", "before_kick_off", "first_half_over", "time_over", "time_up",
                    "time_extended", "time_up_without_a_team", "half_time")
 _CACHE: dict = {}
+SCRIPTED_STYLES = ("possession", "pressing", "counter")  # the bases (``scripted.STYLES``' names; tested equal)
+# the TeamStyle fields a style file may override (the numbers of the scripted rules)
+STYLE_OVERRIDES = ("ball_follow_x", "ball_follow_y", "chasers", "shoot_range", "pass_bias", "dribble_speed",
+                   "dash_power", "line_offset", "view_narrow_within", "view_wide_beyond", "walk_gain", "press_from_x")
 
 
 class FittedFormation:
@@ -119,10 +123,20 @@ def style_digest(name: str) -> str:
     return hashlib.sha256(style_path(name).read_bytes()).hexdigest()
 
 
-def load_style(name: str):
-    """The :class:`~.scripted.TeamStyle` of ``style:PATH`` (cached per file content); ValueError naming the problem."""
-    from .scripted import STYLES, TeamStyle
+class FittedStyle(NamedTuple):
+    """A checked style file: what :func:`.scripted.resolve_style` makes a ``TeamStyle`` of."""
 
+    name: str  # style:PATH
+    team: str  # the team it was fitted on
+    base: str  # the scripted style whose other rules it keeps
+    fitted: FittedFormation
+    kickoff: tuple  # (11, 2) [m, own frame]
+    set_play_wait: tuple  # ((kind, cycles), ...)
+    overrides: dict  # TeamStyle fields
+
+
+def load_style(name: str) -> FittedStyle:
+    """The checked content of ``style:PATH`` (cached per file content); ValueError naming the problem."""
     path = style_path(name)
     try:
         raw = path.read_bytes()
@@ -145,8 +159,8 @@ def load_style(name: str):
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {unknown}")
     base = doc.get("base", "possession")
-    if base not in STYLES:
-        raise ValueError(f"{where}: base {base!r} is not a scripted style ({sorted(STYLES)})")
+    if base not in SCRIPTED_STYLES:
+        raise ValueError(f"{where}: base {base!r} is not a scripted style ({list(SCRIPTED_STYLES)})")
     grid = doc.get("grid")
     if not isinstance(grid, dict) or set(grid) != {"x0", "x1", "nx", "y0", "y1", "ny"}:
         raise ValueError(f"{where}: grid must be an object with x0, x1, nx, y0, y1, ny")
@@ -168,17 +182,18 @@ def load_style(name: str):
             isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= 1000 for v in waits.values()):
         raise ValueError(f"{where}: set_play_wait must map kinds of {list(SET_PLAY_KINDS)} to integers 0..1000")
     over = doc.get("style", {})
-    allowed = {f.name for f in fields(TeamStyle)} - {"name", "formation", "fitted", "set_play_wait", "kickoff"}
+    allowed = set(STYLE_OVERRIDES)
     if not isinstance(over, dict) or not set(over) <= allowed:
         raise ValueError(f"{where}: style overrides must be among {sorted(allowed)}")
     for k, v in over.items():
         if not _finite(v):
             raise ValueError(f"{where}: style.{k} must be a finite number, got {v!r}")
     over = {k: (int(v) if k == "chasers" else float(v)) for k, v in over.items()}
-    fitted = FittedFormation(table, *bounds[:2], *bounds[2:])
-    home = fitted.targets(PLAY_ON, (0.0, 0.0))
-    style = replace(STYLES[base], name=name, formation=tuple(map(tuple, home)), fitted=fitted,
-                    set_play_wait=tuple(sorted(waits.items())), kickoff=tuple(map(tuple, kickoff)), **over)
+    team = doc.get("team", "")
+    if not isinstance(team, str):
+        raise ValueError(f"{where}: team must be a string")
+    style = FittedStyle(name, team, base, FittedFormation(table, *bounds[:2], *bounds[2:]),
+                        tuple(map(tuple, kickoff)), tuple(sorted(waits.items())), over)
     _CACHE[key] = style
     return style
 

@@ -10,7 +10,7 @@ width from the ball distance (``View_Tactical``) and a neck sweeping across the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from ..kernels import AVAILABLE
 from ..params import ServerParams
 from ..sensor import half_cone_rad
 from .decide_kernel import decide_core, formation_targets
-from .fitted import MODE_GROUPS
+from .fitted import MODE_GROUPS, PLAY_ON, is_style_name, load_style
 from .looking import look_all, neck_targets
 
 _NO_BALL_VEL = np.zeros((2, 2))  # targets without a ball velocity: no shot rule (vx 0)
@@ -82,10 +82,11 @@ STYLES = {
 
 def resolve_style(name: str) -> TeamStyle:
     """The :class:`TeamStyle` of a scripted style name or of ``style:PATH`` (a fitted style file)."""
-    from .fitted import is_style_name, load_style
-
     if is_style_name(name):
-        return load_style(name)
+        f = load_style(name)
+        home = f.fitted.targets(PLAY_ON, (0.0, 0.0))
+        return replace(STYLES[f.base], name=name, formation=tuple(map(tuple, home)), fitted=f.fitted,
+                       set_play_wait=f.set_play_wait, kickoff=f.kickoff, **f.overrides)
     if name not in STYLES:
         raise ValueError(f"unknown team style {name!r}; known: {sorted(STYLES)} or style:PATH (a fitted style)")
     return STYLES[name]
@@ -93,8 +94,6 @@ def resolve_style(name: str) -> TeamStyle:
 
 def known_style(name) -> bool:
     """True for a scripted style name or a ``style:PATH`` whose file loads (else the load's ValueError is raised)."""
-    from .fitted import is_style_name
-
     if is_style_name(name):
         resolve_style(name)
         return True
