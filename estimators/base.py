@@ -223,6 +223,9 @@ def estimator_with_checkpoints(name: str, checkpoint_dir: str | None = None) -> 
 
     if name in learned_estimators():
         if not checkpoint_dir:
-            raise ValueError(f"estimator {name!r} needs --checkpoint-dir with {name}.safetensors")
+            raise ValueError(f"estimator {name!r} needs --checkpoint-dir with {name}.safetensors "
+                             "(or --checkpoint-dir pretrained: the shipped ones)")
+        if str(checkpoint_dir) == "pretrained":  # the shipped checkpoints (estimators/learned/pretrained)
+            return make_estimator(name, checkpoint="pretrained")
         return make_estimator(name, checkpoint=os.path.join(checkpoint_dir, name))
     return make_estimator(name)

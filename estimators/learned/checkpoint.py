@@ -16,10 +16,33 @@ from ss2d_env.io.atomic import atomic_write_bytes, atomic_write_text
 
 from .models import ModelConfig, build_model
 
-__all__ = ["save_checkpoint", "load_checkpoint", "checkpoint_paths", "FORMAT", "VERSION"]
+__all__ = ["save_checkpoint", "load_checkpoint", "checkpoint_paths", "resolve_checkpoint", "shipped_checkpoints",
+           "FORMAT", "VERSION", "PRETRAINED", "PRETRAINED_DIR"]
 
 FORMAT = "ss2d-vision estimator"
 VERSION = 1  # checkpoints written before versions were recorded carry none and read as 1
+
+
+PRETRAINED = "pretrained"  # the checkpoint name (and --checkpoint-dir) of the shipped, simulation-only ones
+PRETRAINED_DIR = Path(__file__).parent / "pretrained"  # NAME.safetensors + NAME.json + provenance.json
+
+
+def shipped_checkpoints() -> list[str]:
+    """The learned estimators with a shipped pretrained checkpoint."""
+    return sorted(p.stem for p in PRETRAINED_DIR.glob("*.safetensors") if p.with_suffix(".json").exists())
+
+
+def resolve_checkpoint(path, kind: str):
+    """``"pretrained"`` -> the shipped checkpoint of ``kind`` (ValueError if none ships); any other path as given.
+
+    ``"pretrained"`` always means the shipped set; a folder of that name is ``./pretrained``.
+    """
+    if str(path) not in (PRETRAINED, f"{PRETRAINED}/{kind}"):
+        return path
+    if kind not in shipped_checkpoints():
+        raise ValueError(f"no pretrained {kind!r} checkpoint ships with this package (shipped: "
+                         f"{', '.join(shipped_checkpoints()) or 'none'}); train one with `ss2d train`")
+    return PRETRAINED_DIR / kind
 
 
 def checkpoint_paths(path: str | os.PathLike[str]) -> tuple[Path, Path]:

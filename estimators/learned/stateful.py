@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from ..base import COUNT_MAX, Observation, WorldEstimate
-from .checkpoint import load_checkpoint
+from .checkpoint import load_checkpoint, resolve_checkpoint
 from .features import features, to_world
 
 __all__ = ["LearnedEstimator"]
@@ -17,7 +17,8 @@ __all__ = ["LearnedEstimator"]
 class LearnedEstimator:
     """Base of dnn/lstm/joint: load a checkpoint, keep the per-game state, step per cycle.
 
-    ``checkpoint``: ``NAME`` / ``NAME.safetensors`` written by ``ss2d train``. The observer's own
+    ``checkpoint``: ``NAME`` / ``NAME.safetensors`` written by ``ss2d train``, or ``"pretrained"``
+    (the shipped, simulation-only checkpoint of this kind: ``checkpoint.PRETRAINED_DIR``). The observer's own
     slot and never-seen objects are not the model's business: its own pose is exact, and a
     never-seen object keeps the model's guess (often the formation's place).
     """
@@ -28,6 +29,7 @@ class LearnedEstimator:
         if checkpoint is None:
             raise ValueError(f"estimator {self.kind!r} needs a checkpoint: make_estimator({self.kind!r}, "
                              "checkpoint=PATH); train one with `ss2d train`")
+        checkpoint = resolve_checkpoint(checkpoint, self.kind)
         self.model, self.cfg, self.info = load_checkpoint(checkpoint)
         if self.cfg.kind != self.kind:
             raise ValueError(f"checkpoint {checkpoint} holds a {self.cfg.kind!r} model, not {self.kind!r}")

@@ -1,0 +1,91 @@
+"""The learned models' reach-bounded correction and the shipped ("pretrained") checkpoints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from estimators.base import estimator_with_checkpoints, make_estimator
+from estimators.learned.checkpoint import PRETRAINED_DIR, resolve_checkpoint, shipped_checkpoints
+from estimators.learned.features import SCALE
+from estimators.learned.models import ModelConfig, build_model
+
+
+def _inputs(pos_count: float) -> torch.Tensor:
+    x = torch.zeros(1, 23, 8)
+    x[..., 0] = 10.0 / SCALE[0]  # every slot at (10, -5) m
+    x[..., 1] = -5.0 / SCALE[1]
+    x[..., 2] = pos_count / 30.0
+    return x
+
+
+def _saturated(kind: str, sign: float) -> torch.nn.Module:
+    """A model whose raw output is +-1000 everywhere (tanh = +-1): the correction at its bound."""
+    cfg = ModelConfig(kind=kind, reach=True, hidden=[8], lstm_hidden=8, dense=8, d_model=8, heads=2, layers=1)
+    model = build_model(cfg)
+    last = {"dnn": lambda m: m.net[-1], "lstm": lambda m: m.head[-1], "joint": lambda m: m.out}[kind](model)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+        last.bias.fill_(1000.0 * sign)
+    return model.eval()
+
+
+@pytest.mark.parametrize("kind", ["dnn", "lstm", "joint"])
+@pytest.mark.parametrize("pos_count, reach_m", [(0, 2.0), (1, 3.2), (5, 8.0), (30, 38.0)])
+def test_the_correction_is_bounded_by_the_reach(kind, pos_count, reach_m):
+    # reach = reach_m0 + reach_per_cycle * pos_count = 2.0 + 1.2 * pos_count metres per axis
+    for sign in (1.0, -1.0):
+        model = _saturated(kind, sign)
+        x = _inputs(pos_count)
+        with torch.no_grad():
+            if kind == "dnn":
+                out = model(x)
+            elif kind == "lstm":
+                out = model(x[:, None])[0][:, 0]
+            else:
+                out = model(x[:, None].repeat(1, model.window, 1, 1))
+        metres = out[0].numpy() * SCALE
+        assert np.allclose(metres[:, 0], 10.0 + sign * reach_m, atol=1e-4)
+        assert np.allclose(metres[:, 1], -5.0 + sign * reach_m, atol=1e-4)
+
+
+def test_without_reach_the_correction_is_unbounded():
+    cfg = ModelConfig(kind="dnn", hidden=[8])
+    model = build_model(cfg)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+        model.net[-1].bias.fill_(1.0)  # +1 half pitch
+    out = model(_inputs(0))[0].detach().numpy() * SCALE
+    assert np.allclose(out[:, 0], 10.0 + 52.5, atol=1e-4)
+
+
+@pytest.mark.parametrize("bad, message", [
+    ({"reach": "yes"}, "'reach' must be true or false"),
+    ({"reach": True, "residual": False}, "'reach' needs 'residual'"),
+    ({"reach_m0": 0}, "'reach_m0' must be a finite number > 0"),
+    ({"reach_per_cycle": float("nan")}, "'reach_per_cycle' must be a finite number > 0"),
+])
+def test_reach_settings_are_checked(bad, message):
+    with pytest.raises(ValueError, match=message):
+        ModelConfig(kind="dnn", **bad)
+
+
+def test_old_configs_without_reach_load_unbounded():
+    cfg = ModelConfig.from_dict({"kind": "dnn", "hidden": [8], "residual": True})
+    assert cfg.reach is False
+
+
+def test_pretrained_resolves_to_the_shipped_checkpoints():
+    assert resolve_checkpoint("some/path", "dnn") == "some/path"
+    for kind in shipped_checkpoints():
+        assert resolve_checkpoint("pretrained", kind) == PRETRAINED_DIR / kind
+        est = make_estimator(kind, checkpoint="pretrained")
+        assert est.cfg.kind == kind
+        assert estimator_with_checkpoints(kind, "pretrained").cfg.kind == kind
+    missing = sorted({"dnn", "lstm", "joint"} - set(shipped_checkpoints()))
+    for kind in missing:
+        with pytest.raises(ValueError, match=f"no pretrained '{kind}' checkpoint ships"):
+            resolve_checkpoint("pretrained", kind)
