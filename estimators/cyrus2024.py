@@ -15,12 +15,13 @@ observer's position and ``dist_error`` (``rho = |pos - self| +- dist_error``, di
 bearing of ``pos`` +- 0.5 deg), with a 1e-5 relative slack for librcsc's ``0.49999``.
 
 *Between sightings* the set grows by what the object can reach in a cycle (a Minkowski sum with a
-disc): players ``player_speed_max * (1 + player_rand)`` (the movement noise is at most
-``player_rand * |v|``, ``docs``: field.py); the ball, with a velocity seen (dist_chg/dir_chg) or
-heard, **moves** with it (``v *= ball_decay`` each cycle) and grows by the velocity's error bound
-plus ``ball_rand * |v|`` (the bound from the sensor's rules: ``dist_chg = D * Q(r/d, 0.02)``,
-``dir_chg = Q(w, 0.1)``: about ``0.011 * distance + 6 % of |v|``); without a velocity the ball grows
-by a speed bound that starts at ``ball_speed_max`` and decays with ``ball_decay``.
+disc): players ``player_speed_max * (1 + player_rand)`` (``core/field.py``: the speed is clipped
+to ``player_speed_max``, the movement noise is at most ``player_rand * |v|``); the ball, with a
+velocity seen (dist_chg/dir_chg) or heard, **moves** with it (``v *= ball_decay`` each cycle) and
+grows by the velocity's error bound plus ``ball_rand * |v|`` (the bound from the sensor's rules:
+``dist_chg = D * Q(r/d, 0.02)``, ``dir_chg = Q(w, 0.1)``: about ``0.011 * distance + 6 % of
+|v|``); without a velocity the ball grows by a speed bound that starts at ``ball_speed_max`` and
+decays with ``ball_decay``.
 
 *At a sighting* the grown set is intersected with the sighting's sector; if the intersection is
 empty (a wrong identity for a numberless player, an unmodelled kick, a collision, a teleport at a
@@ -31,27 +32,42 @@ same way; a heard disc that contradicts a set refreshed by sight in the last cyc
 (the sighting is better evidence). A sighting wins over a hearing of the same cycle. An object
 the tracker forgot (``pos_count == COUNT_MAX``, e.g. the kick-off rule) is forgotten: NaN.
 
-**Representation: a convex polygon as an intersection of halfplanes**, per object ``L = K + 8``
-lines ``n . x <= c``: ``K`` (16) lines of fixed normals every 360/K deg, and the 4 lines of each
-of the two latest sectors (two radial lines, the outer line tangent to the outer arc, the inner
-chord: a convex superset of the annulus sector, larger by at most ``hi * (1/cos(0.5 deg) - 1)``,
-0.8 mm at 20 m). Why this form: all three operations are exact or safe and vectorise over the 23
-objects with fixed shapes. *Intersection* is appending/min-ing lines. *Growth* by a disc of
-radius r is ``c += r`` on every line, which is the exact support function of the Minkowski sum
-at those normals, so the new polygon contains the true grown set; it overshoots only at the
-corners, by at most ``r (1/cos(theta/2) - 1)`` with theta <= 360/K deg between adjacent tight
-lines (2 % at K = 16) because every line is kept *tight*. *Tightening*: after every change the
-polygon's vertices are computed (all pairwise line intersections that satisfy every line, within
-1e-7 m; 276 pairs of 24 lines per object, one numpy pass over the 23 objects), which gives
-emptiness (no vertex), the area centroid and second moment (shoelace over the vertices sorted
-by angle) and the new offsets ``c = max_v n . v`` (every line a support line). Sample points or
-a grid (librcsc's self-localisation) cannot grow without losing the guarantee or resampling; a
-box is 5-20x too large for the 1-deg-wide sectors at most angles; polygon clipping with a
-varying vertex count does not vectorise. Measured here: about 0.5 ms per observer-cycle.
+**Representation: a convex polygon as an intersection of halfplanes**, per object ``L = K + 4 S``
+lines ``n . x <= c``: ``K`` (``n_dirs``, 16) lines of fixed normals every 360/K deg, and the 4
+lines of each of the ``n_sectors`` (S = 2) latest sectors (two radial lines, the outer line tangent
+to the outer arc, the inner chord: a convex superset of the annulus sector, larger by at most
+``hi * (1/cos(0.5 deg) - 1)``, 0.8 mm at 20 m). Why this form: all three operations are exact or
+safe and vectorise over the 23 objects with fixed shapes. *Intersection*: a sector's 4 lines take
+the slots of the older sector's (a superset of the old set is kept, which is safe); a disc is a
+min on the fixed lines' offsets. *Growth* by a disc of radius r is ``c += r`` on every line, the
+exact support function of the Minkowski sum at those normals, so the new polygon contains the
+true grown set; it overshoots only at the corners, by at most ``r (1/cos(theta/2) - 1)`` with
+theta <= 360/K deg between adjacent lines (2 % at K = 16), because every line is kept *tight* (a
+support line). *Tightening*: after a measurement the polygon's vertices are found by brute force
+(the pairwise line intersections that satisfy every line, within 1e-7 m; 276 pairs of 24 lines,
+172 after a sighting since two non-adjacent tight fixed lines add no vertex; one numpy pass over
+the measured objects): no vertex means empty, and every offset becomes ``max_v n . v``. A polygon
+whose lines are all tight (one that only grew, or was just tightened) has as vertices the
+intersections of consecutive lines in the order of their normals, so the centre (area centroid)
+and the second moment come from the shoelace sums without a search. Sample points or a grid
+(librcsc's self-localisation) cannot grow without losing the guarantee or resampling; a box is
+far too large for the 1-deg-wide sectors at most angles; polygon clipping with a varying vertex
+count does not vectorise. Measured: 1.3 ms per observer-cycle (``ss2d benchmark``, 2 shared
+cores; kalman 0.8). The accuracy does not depend on ``n_dirs`` (8, 16, 32) or ``n_sectors`` (1,
+2) within 0.01 m.
+
+``kick_guard`` (off by default): while a player may reach the ball (set centres within tackle
+or kick reach), its velocity error grows by ``ball_accel_max`` a cycle, so kicks stay inside
+the set; measured on a 600-cycle simulated game, it keeps the true ball in the set more often
+(pos_count 0: 96 -> 100 %) but the bigger sets cost accuracy (pos_count 0: 0.45 -> 0.56 m; real
+game0, l_9: 0.47 -> 0.59 m), so by default a kick makes the set restart at the next sighting.
 
 ``error`` is the RMS distance of the set (uniform) from its centre [m]; ``vel`` the ball's
 propagated velocity where known, else the tracker's last seen velocity (0 where none). The
-observer's own slot is exact.
+observer's own slot is exact. Unlike ``helios`` and ``kalman``, which keep their own memory,
+an object the tracker forgets (kick-off and goal rule of the real-game replay) is missing here.
+The sectors assume the observer's pose is exact (the default; with self-localisation pass
+``face_error_deg`` and ``self_error``).
 """
 
 from __future__ import annotations
