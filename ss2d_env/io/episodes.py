@@ -8,7 +8,10 @@ global frame, float64 so that the sensor can be replayed bit for bit): ``pos`` (
 into ``PLAY_MODES``) and ``score``; with communication, ``heard_speaker`` (whom each listener
 heard), ``wait_requests`` (who said helios-base's wait request) and ``recovery`` (the players'
 stamina recovery: it decides the recovery message), the last two optional (older episodes lack
-them and were played without those messages). What each player saw is rebuilt exactly by
+them and were played without those messages). An episode made from a real game log with its
+text log (``io.rcg.rcg_episodes``, ``ss2d generate --from-rcg``) carries instead the real game's
+hearing: ``heard_rcl_speaker`` (whom each listener heard, -1 none) and ``heard_rcl_text`` (the
+real say text, bytes), both optional and together. What each player saw is rebuilt exactly by
 :func:`replay_observations`: the sidecar keeps the sensor's own random stream seed, and the
 sensor is a pure function of the state and that stream. The sidecar also holds the params,
 the teams, the seed, the game index and the package version.
@@ -36,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.audio import AudioChannel, ball_velocity_changed
+from ..core.constants import COUNT_MAX
 from ..core.match import Match, MatchConfig, sense_and_track
 from ..core.params import ServerParams
 from ..core.referee import PLAY_MODES
@@ -57,6 +61,9 @@ _HEARING_ARRAYS = {"heard_speaker": (23,)}
 _OPTIONAL_ARRAYS = {"wait_requests": (23,), "recovery": (23,)}
 # (the players' stamina recovery, whose fall below recover_init - 0.002 makes the current sender
 # say helios-base's recovery message outside play_on: it changes what else fits in the message)
+# optional, both or neither (real games with their rcl): the speaker each listener heard (object
+# index, -1 none) and the say text it heard (bytes), by the server's rules on the real says
+_RCL_HEARING = {"heard_rcl_speaker": (23,), "heard_rcl_text": (23,)}
 _FINITE = ("pos", "vel", "body", "neck", "focus")  # float arrays that must hold no NaN or inf
 _SIDECAR_KEYS = {"format": str, "version": int, "cycles": int, "sensor_seed": int, "params": dict}
 _HASH_KEY = "npz_sha256"  # written by write_episode, checked and dropped by read_episode
@@ -209,11 +216,14 @@ def _check_shapes(path: Path, meta: dict, shapes: dict) -> None:
     if meta.get("communication"):
         expected.update(_HEARING_ARRAYS)
     expected.update({k: v for k, v in _OPTIONAL_ARRAYS.items() if k in shapes})
+    if any(k in shapes for k in _RCL_HEARING):
+        expected.update(_RCL_HEARING)  # the two come together
     for name, tail in expected.items():
         if name not in shapes:
             raise ValueError(f"{path}: episode lacks the array {name!r}"
                              + (" (the sidecar says the game was played with communication)"
-                                if name in _HEARING_ARRAYS else ""))
+                                if name in _HEARING_ARRAYS else
+                                " (it comes with the other real-game hearing array)" if name in _RCL_HEARING else ""))
         if tuple(shapes[name]) != (n, *tail):
             raise ValueError(f"{path}: array {name!r} has shape {tuple(shapes[name])}, expected {(n, *tail)} "
                              f"(the sidecar says {meta['cycles']} cycles)")
@@ -248,6 +258,12 @@ def read_episode(path: str | os.PathLike[str]) -> Episode:
         if bad.any():
             t = int(np.argwhere(bad)[0][0])
             raise ValueError(f"{path}: array {name!r} holds NaN or inf (first at cycle {t})")
+    if "heard_rcl_speaker" in arrays:
+        spk, text = arrays["heard_rcl_speaker"], arrays["heard_rcl_text"]
+        if spk.dtype.kind not in "iu" or (spk.size and (spk.min() < -1 or spk.max() > 22)):
+            raise ValueError(f"{path}: array 'heard_rcl_speaker' must hold object indices -1..22")
+        if text.dtype.kind != "S":
+            raise ValueError(f"{path}: array 'heard_rcl_text' must hold bytes, got dtype {text.dtype}")
     return Episode(arrays, meta)
 
 
@@ -271,7 +287,7 @@ def check_episode(path: str | os.PathLike[str]) -> dict:
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as zf:
             members = set(zf.namelist())
-            for name in (*_ARRAYS, *_HEARING_ARRAYS, *_OPTIONAL_ARRAYS):
+            for name in (*_ARRAYS, *_HEARING_ARRAYS, *_OPTIONAL_ARRAYS, *_RCL_HEARING):
                 if f"{name}.npy" in members:
                     with zf.open(f"{name}.npy") as fh:
                         version = np.lib.format.read_magic(fh)
@@ -302,7 +318,11 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
     ``counts`` (T+1, 4, K, 23) (pos/seen_pos/vel/body counts), ``seen``, ``ident``, ``dist_error``
     (T+1, K, 23),
     identical to what the live match's trackers held (all observers are replayed because they
-    share the sensor's random stream; only the requested rows are kept).
+    share the sensor's random stream; only the requested rows are kept). Episodes with hearing
+    (simulated with communication, or a real game with its rcl: ``heard_rcl_speaker``/``_text``,
+    each heard say decoded with librcsc's formats as the live match decodes them, then
+    ``Tracker.hear``) add ``heard_pos``, ``heard_vel`` (T+1, K, 23, 2), ``heard_count`` and
+    ``heard_from`` (T+1, K, 23); an episode without hearing replays sight only, as before.
     """
     a, meta = episode.arrays, episode.meta
     params = episode.params
@@ -327,6 +347,15 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
             out[name] = np.full(shape, np.nan)
         out["heard_count"] = np.zeros((n, k, 23), np.int64)
         out["heard_from"] = np.zeros((n, k, 23), np.int64)
+    rcl_heard = audio is None and "heard_rcl_speaker" in a
+    if rcl_heard:  # a real game's hearing: the recorded speakers and their real says
+        for name, shape in (("heard_pos", (n, k, 23, 2)), ("heard_vel", (n, k, 23, 2))):
+            out[name] = np.full(shape, np.nan)
+        out["heard_count"] = np.zeros((n, k, 23), np.int64)
+        out["heard_from"] = np.zeros((n, k, 23), np.int64)
+        h_pos, h_vel = np.full((23, 23, 2), np.nan), np.full((23, 23, 2), np.nan)
+        h_count, h_from = np.full((23, 23), COUNT_MAX, np.int64), np.full((23, 23), -1, np.int64)
+        decoded: dict = {}
     prev_ball_vel = np.zeros(2)
     modes = a["play_mode"].astype(np.int64)
     kick_offs = {i for i, name in enumerate(PLAY_MODES) if name.startswith("kick_off")}
@@ -349,6 +378,13 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
             out["heard_vel"][t] = audio.heard_vel[observers]
             out["heard_count"][t] = audio.heard_count[observers]
             out["heard_from"][t] = audio.heard_from[observers]
+        elif rcl_heard:
+            _hear_rcl(tracker, a["heard_rcl_speaker"][t], a["heard_rcl_text"][t], h_pos, h_vel, h_count, h_from,
+                      decoded)
+            out["heard_pos"][t] = h_pos[observers]
+            out["heard_vel"][t] = h_vel[observers]
+            out["heard_count"][t] = h_count[observers]
+            out["heard_from"][t] = h_from[observers]
         prev_ball_vel = a["vel"][t, 0]
         out["pos"][t] = tracker.pos[rows]
         out["vel"][t] = tracker.vel[rows]
@@ -358,3 +394,34 @@ def replay_observations(episode: Episode, observers: list[int] | np.ndarray) -> 
         out["ident"][t] = tracker.ident[rows]
         out["dist_error"][t] = tracker.dist_error[rows]
     return out
+
+
+def _hear_rcl(tracker, speaker, text, h_pos, h_vel, h_count, h_from, decoded: dict) -> None:
+    """One cycle of a real game's recorded hearing into ``tracker`` and the heard arrays (in place).
+
+    ``speaker`` (23,) whom each listener heard (-1 none), ``text`` (23,) the says (bytes). Each say
+    is decoded once (``decoded``: (speaker, text) -> heard objects) by the live match's decoder
+    (``AudioChannel._objects``: librcsc's formats, the items before a bad one kept); an item about
+    the listener itself is ignored; then ``Tracker.hear_many`` as the match's audio channel does.
+    """
+    h_pos.fill(np.nan)
+    h_vel.fill(np.nan)
+    h_from.fill(-1)
+    np.minimum(h_count + 1, COUNT_MAX, out=h_count)
+    lis = np.flatnonzero(np.asarray(speaker) >= 0)
+    lis = lis[lis > 0]
+    if not len(lis):
+        return
+    for li in lis:
+        key = (int(speaker[li]), bytes(text[li]))
+        objs = decoded.get(key)
+        if objs is None:
+            objs = decoded[key] = AudioChannel._objects(key[0], key[1].decode("latin-1"))
+        for o in objs:
+            if o.index == li:
+                continue
+            h_pos[li, o.index] = o.pos
+            h_vel[li, o.index] = o.vel if o.vel is not None else (np.nan, np.nan)
+            h_from[li, o.index] = key[0]
+            h_count[li, o.index] = 0
+    tracker.hear_many(lis, h_pos[lis], h_vel[lis])

@@ -28,7 +28,7 @@ import numpy as np
 from .atomic import atomic_write
 
 __all__ = ["RcgFrame", "RcgHeader", "read_rcg", "write_rcg", "episode_frames", "rcg_episodes", "RcgError",
-           "PLAYER_FIELDS", "COUNT_FIELDS", "RCSS_PLAY_MODES", "write_episode_rcg"]
+           "PLAYER_FIELDS", "COUNT_FIELDS", "RCSS_PLAY_MODES", "write_episode_rcg", "rcl_beside"]
 
 PLAYER_FIELDS = ("x", "y", "vx", "vy", "body", "neck", "view_width", "view_high", "focus_dist", "focus_dir",
                  "stamina", "effort", "recovery", "capacity", "type", "state")
@@ -691,7 +691,54 @@ def write_episode_rcg(episode_path, out_path) -> int:
                      seed=int(meta.get("seed", 0) or 0))
 
 
-def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
+def rcl_beside(path) -> Path | None:
+    """The text log (``.rcl[.gz]``) of the game log ``path``: the same name with ``rcl`` for ``rcg``, or None.
+
+    ``raw/game.rcg.gz`` -> ``raw/game.rcl.gz`` (or ``raw/game.rcl``); a log with no such file has None.
+    """
+    path = Path(path)
+    name = path.name
+    stem = name[:-len(".rcg.gz")] if name.endswith(".rcg.gz") else name[:-len(".rcg")] if name.endswith(".rcg") \
+        else None
+    if stem is None:
+        return None
+    for cand in (f"{stem}.rcl.gz", f"{stem}.rcl"):
+        if (path.parent / cand).is_file():
+            return path.parent / cand
+    return None
+
+
+def _rcl_hearing(path, rcl, header, frames, seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Whom each player heard in every frame of the log, and the message: ``(speaker (N, 23) int8, text (N, 23) S)``.
+
+    The server's hearing rules on the rcl's says, attention and ears and the rcg's states
+    (``realgames.check_hear.model_heard_logs``, what ``compare-beliefs --hear model`` and
+    ``check-hear`` use; the random picks among several candidates seeded ``seed``, per listener).
+    Speakers are object indices (-1: nothing heard); the text is the say as sent (latin-1 bytes).
+    """
+    from ..realgames.check_hear import model_heard_logs
+
+    heard = model_heard_logs(path, rcl, seed=seed, parsed=(header, frames))
+    n = len(frames)
+    size = max([len(h.text) for msgs in heard.values() for h in msgs] + [1])
+    speaker = np.full((n, 23), -1, np.int8)
+    text = np.zeros((n, 23), f"S{size}")
+    extra = 0  # messages beyond the first a listener heard in one frame (none with hear_max 1)
+    for me, msgs in heard.items():
+        team = (me - 1) // 11
+        for h in msgs:
+            if not 0 <= h.frame < n:
+                continue
+            if speaker[h.frame, me] >= 0:
+                extra += 1
+                continue
+            speaker[h.frame, me] = team * 11 + h.unum
+            text[h.frame, me] = h.text.encode("latin-1", errors="replace")
+    info = {"messages": int((speaker >= 0).sum()), "extra_dropped": extra}
+    return speaker, text, info
+
+
+def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, rcl="auto"):
     """Recorded games (``Episode``) from a real game log, for training and benchmarks.
 
     The true states, view widths, necks and focus points are the log's; the see schedule is
@@ -700,6 +747,14 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
     ``halves`` splits the game at the second half's kick-off into two episodes; ``parts`` then
     cuts each piece into that many time-contiguous episodes (e.g. a training and a validation
     game from one half).
+
+    Hearing: with the game's text log (``rcl``: a path, ``"auto"`` = :func:`rcl_beside`, None =
+    none) every episode carries what each player heard from its teammates (``heard_rcl_speaker``
+    (T+1, 23) int8, the speaker's object index or -1, and ``heard_rcl_text`` (T+1, 23) bytes, the
+    real say text; :func:`_rcl_hearing`), which ``replay_observations`` decodes into the trackers
+    as the live match's hearing does; meta ``hearing`` says where it came from. Without an rcl
+    the episode has no hearing (as before) and meta ``hearing_note`` says so. A malformed or
+    truncated rcl raises ``ValueError`` naming the file.
     """
     from ..core.referee import PLAY_MODES
     from ..core.sensor import advance_see_counter
@@ -709,6 +764,14 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
     frames = list(frames)
     if not frames:
         raise RcgError(f"{path}: no shows")
+    auto = isinstance(rcl, str) and rcl == "auto"
+    if auto:
+        rcl = rcl_beside(path)
+    hearing = None
+    if rcl is not None:
+        if not Path(rcl).is_file():
+            raise FileNotFoundError(f"text log not found: {rcl}")
+        hearing = _rcl_hearing(path, rcl, header, frames, seed)
     cuts = [0, len(frames)]
     if halves:
         half = int(header.server_param.get("half_time", 300) * 10)
@@ -756,5 +819,14 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1):
                 "rcg_server_param": header.server_param, "rcg_player_param": header.player_param,
                 "player_types": header.player_types,
                 "player_type_ids": [int(v) if np.isfinite(v) else 0 for v in part[0].players[:, 14]]}
+        if hearing is not None:
+            arr["heard_rcl_speaker"], arr["heard_rcl_text"] = hearing[0][a:b].copy(), hearing[1][a:b].copy()
+            meta["hearing"] = {"source": "rcl", "rcl": str(rcl), "seed": seed,
+                               "rule": "rcssserver 19 hearing rules (realgames.check_hear.model_heard_logs)",
+                               "messages": int((arr["heard_rcl_speaker"] >= 0).sum()),
+                               "extra_dropped_in_log": hearing[2]["extra_dropped"]}
+        else:
+            meta["hearing_note"] = (f"no text log (.rcl) beside {path}: this episode has no hearing" if auto
+                                    else "no text log given: this episode has no hearing")
         out.append(Episode(arr, meta))
     return out

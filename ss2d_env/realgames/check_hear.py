@@ -45,7 +45,8 @@ from ss2d_env.io.rcl import RclCommand, read_rcl
 
 from .game_dir import heard_paths, observer_files, parse_observer, rcg_path, rcl_path
 
-__all__ = ["HeardMessage", "read_heard", "heard_paths", "rcl_path", "check_hear", "format_check_hear", "KINDS"]
+__all__ = ["HeardMessage", "read_heard", "heard_paths", "rcl_path", "check_hear", "format_check_hear", "KINDS",
+           "model_heard", "model_heard_logs"]
 
 KINDS = ("attention", "single", "random", "none")
 DIR_TOL = 1  # [deg] a delivered direction within this of the heard one matches (the log rounds positions)
@@ -196,7 +197,12 @@ def _ear(args: str, me: int, teams, state: tuple[bool, bool]) -> tuple[bool, boo
 
 
 def _load_game(game_dir: Path) -> _Game:
-    header, frames = read_rcg(rcg_path(game_dir))
+    return _load_logs(rcg_path(game_dir), rcl_path(game_dir))
+
+
+def _load_logs(rcg: Path, rcl: Path, parsed=None) -> _Game:
+    """The game of the logs ``rcg`` and ``rcl``; ``parsed``: ``(header, frames)`` of ``rcg`` already read."""
+    header, frames = read_rcg(rcg) if parsed is None else parsed
     rules = HearRules.from_mapping(header.server_param)
     frame_of, xy, body, att = {}, [], [], {}
     for fr in frames:
@@ -209,7 +215,7 @@ def _load_game(game_dir: Path) -> _Game:
     teams = header.teams
     stamps = set(frame_of)
     says, focus, ear = defaultdict(list), defaultdict(dict), defaultdict(dict)
-    for c in read_rcl(rcl_path(game_dir)):
+    for c in read_rcl(rcl):
         if not isinstance(c, RclCommand) or c.unum == 0:
             continue
         side = _side_of(c.team, teams)
@@ -227,7 +233,7 @@ def _load_game(game_dir: Path) -> _Game:
         elif c.name == "ear":
             ear[st][me] = c.args
     if not frame_of:
-        raise ValueError(f"{rcg_path(game_dir)}: no (show ...) frames")
+        raise ValueError(f"{rcg}: no (show ...) frames")
     game = _Game(sorted(stamps), frame_of, np.array(xy), np.array(body), says, focus, {}, rules, att)
     state = {}
     for st in game.stamps:  # resolve the ear commands in time order
@@ -371,8 +377,22 @@ def model_heard(game_dir: str | Path, listener: str, *, seed: int = 0) -> list[H
     teammate messages as :class:`HeardMessage` records (``kind`` "our", ``line`` 0), in time
     order, ready for :func:`~ss2d_env.realgames.heard_feed.heard_feed`'s ``messages``.
     """
-    game = _load_game(Path(game_dir))
-    me = parse_observer(listener) - 1
+    return _model_heard(_load_game(Path(game_dir)), parse_observer(listener) - 1, seed)
+
+
+def model_heard_logs(rcg: str | Path, rcl: str | Path, *, seed: int = 0, parsed=None) -> dict[int, list[HeardMessage]]:
+    """:func:`model_heard` of every player of the logs ``rcg`` and ``rcl``: ``{object index 1..22: messages}``.
+
+    Each listener's random picks come from its own ``np.random.default_rng(seed)``, so a listener
+    hears exactly what ``model_heard(game_dir, name, seed=seed)`` gives it (``compare-beliefs
+    --hear model``). ``parsed``: ``(header, frames)`` of ``rcg`` already read (it is not read
+    again). A malformed or truncated rcl raises ``ValueError`` (``RclError``) naming the file.
+    """
+    game = _load_logs(Path(rcg), Path(rcl), parsed)
+    return {me + 1: _model_heard(game, me, seed) for me in range(22)}
+
+
+def _model_heard(game: _Game, me: int, seed: int) -> list[HeardMessage]:
     rng = np.random.default_rng(seed)
     out: list[HeardMessage] = []
     for _st, nxt, f_hear, _says, mate_says, d, _focus in _steps(game, me):

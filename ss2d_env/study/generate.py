@@ -80,9 +80,13 @@ def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed
 
     ``halves`` (bool) splits each game at the second half; ``parts`` (>= 1) cuts each piece into
     that many episodes. ``out`` is locked while writing, and a folder holding an ``ss2d generate``
-    data set of simulated games is refused.
+    data set of simulated games is refused. Each log's text log beside it (``game.rcl.gz`` beside
+    ``game.rcg.gz``: ``io.rcg.rcl_beside``) gives its episodes the real game's hearing
+    (``io.rcg.rcg_episodes``); a log without one gives episodes without hearing, with a one-line
+    note on stderr (and in ``dataset.json``'s ``no_hearing``). A malformed or truncated rcl
+    stops the run with an error naming the file.
     """
-    from ss2d_env.io.rcg import rcg_episodes
+    from ss2d_env.io.rcg import rcg_episodes, rcl_beside
 
     if not isinstance(halves, (bool, np.bool_)):
         raise ValueError(f"halves must be True or False, got {halves!r}")
@@ -102,13 +106,17 @@ def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed
         if prev is not None and prev.get("kind") == KIND:
             raise ValueError(f"{out} holds a data set of simulated games (ss2d generate); use another folder")
         n = 0
+        deaf = []
         for log in tqdm(logs, desc="rcg", unit="log"):
+            if rcl_beside(log) is None:
+                deaf.append(str(log))
+                tqdm.write(f"note: no text log (.rcl) beside {log}: its episodes have no hearing", file=sys.stderr)
             for ep in rcg_episodes(log, seed=seed + n, halves=bool(halves), parts=int(parts)):
                 ep.meta["game_index"] = n
                 write_episode(_game_path(out, n), ep)
                 n += 1
         summary = {"kind": KIND_RCG, "logs": [str(p) for p in logs], "episodes": n, "halves": bool(halves),
-                   "parts": int(parts)}
+                   "parts": int(parts), "no_hearing": deaf}
         atomic_write_text(out / "dataset.json", json.dumps(summary, indent=1))
     return summary
 
