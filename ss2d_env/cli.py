@@ -185,7 +185,10 @@ def _generate(args) -> int:
     from .study.generate import generate, generate_from_rcg
 
     if args.from_rcg:
-        res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed)
+        from .realgames.check_hear import model_heard_logs
+
+        res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed,
+                                hearing=model_heard_logs)
         print(f"{res['episodes']} episodes from {len(res['logs'])} game logs written to {args.out}")
         return 0
     if args.games is None:
@@ -380,7 +383,7 @@ def _style_compare(args) -> int:
 
 
 def _study_gap(args) -> int:
-    from .study.gap import run_gap
+    from .realgames.gap import run_gap
 
     return run_gap(args.sim, args.real, out=args.out, as_json=args.json, observers=args.observers,
                    max_games=args.max_games)

@@ -16,9 +16,10 @@ import pytest
 
 from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.io.episodes import Episode, check_episode, read_episode, replay_observations, write_episode
-from ss2d_env.io.rcg import rcg_episodes, rcl_beside, read_rcg
+from ss2d_env.io.rcg import rcg_episodes as _rcg_episodes
+from ss2d_env.io.rcg import rcl_beside, read_rcg
 from ss2d_env.io.rcl import RclCommand, read_rcl
-from ss2d_env.realgames.check_hear import model_heard, read_heard
+from ss2d_env.realgames.check_hear import model_heard, model_heard_logs, read_heard
 
 DATA = Path(__file__).parent / "data"
 GAME1 = DATA / "game1_first200.rcg.gz"
@@ -28,6 +29,11 @@ ALL = np.arange(1, 23)
 # sha256 of replay_observations(rcg_episodes(<game1 slice without its rcl>)[0], 1..22), every
 # output array in name order, computed with the code before episodes carried hearing
 DEAF_REPLAY_SHA256 = "838eb874baeb544ceb87707259418cf517917f200f29b7fde5642e4279fff1dd"
+
+
+def rcg_episodes(path, **kw):
+    """The episodes with the hearing rules, as the commands pass them (io does not import realgames)."""
+    return _rcg_episodes(path, hearing=model_heard_logs, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -247,7 +253,7 @@ def test_generate_from_rcg_notes_logs_without_rcl(tmp_path, capsys):
     shutil.copy(GAME1, src / "a" / "game.rcg.gz")
     shutil.copy(GAME1_RCL, src / "a" / "game.rcl.gz")
     shutil.copy(GAME1, src / "b" / "game.rcg.gz")
-    res = generate_from_rcg(src, tmp_path / "out")
+    res = generate_from_rcg(src, tmp_path / "out", hearing=model_heard_logs)
     err = capsys.readouterr().err
     notes = [line for line in err.splitlines() if line.startswith("note:")]
     assert notes == [f"note: no text log (.rcl) beside {src / 'b' / 'game.rcg.gz'}: its episodes have no hearing"]
@@ -255,3 +261,8 @@ def test_generate_from_rcg_notes_logs_without_rcl(tmp_path, capsys):
     assert json.loads((tmp_path / "out" / "dataset.json").read_text())["no_hearing"] == res["no_hearing"]
     assert "heard_rcl_speaker" in read_episode(tmp_path / "out" / "game_00000.npz").arrays
     assert "heard_rcl_speaker" not in read_episode(tmp_path / "out" / "game_00001.npz").arrays
+
+
+def test_without_the_rules_an_episode_has_no_hearing_and_says_why():
+    ep = _rcg_episodes(GAME1)[0]
+    assert "heard_rcl_speaker" not in ep.arrays and "no hearing rules given" in ep.meta["hearing_note"]

@@ -1,4 +1,4 @@
-"""The domain-gap report (ss2d_env.study.gap): known answers, sim vs sim, real folders, bad input."""
+"""The domain-gap report (ss2d_env.realgames.gap): known answers, sim vs sim, real folders, bad input."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from ss2d_env.core.referee import PLAY_MODES
-from ss2d_env.study import gap
-from ss2d_env.study.gap import (
+from ss2d_env.realgames import gap
+from ss2d_env.realgames.gap import (
     MODE_GROUPS,
     Rows,
     ball_zone,
@@ -177,10 +177,11 @@ def test_rows_are_the_training_rows(sim_dir):
 
 
 def test_real_game_folder_is_converted_like_from_rcg(sim_dir, real_game, tmp_path):
+    from ss2d_env.realgames.check_hear import model_heard_logs
     from ss2d_env.study.generate import generate_from_rcg
 
     eps = tmp_path / "eps"
-    generate_from_rcg(real_game, eps)
+    generate_from_rcg(real_game, eps, hearing=model_heard_logs)
     direct = gap_report([sim_dir], [real_game])
     via = gap_report([sim_dir], [eps])
     parent = gap_report([sim_dir], [real_game.parent])  # a folder of game folders

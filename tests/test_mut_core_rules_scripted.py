@@ -23,7 +23,8 @@ def _pair(left="possession", right="pressing"):
 
 def test_unknown_style_names_the_known_ones():
     known = r"\['counter', 'possession', 'pressing'\]"
-    with pytest.raises(ValueError, match=r"^unknown team style 'tiki'; known: " + known + r" or style:PATH \(a fitted style\)$"):
+    tail = r" or style:PATH \(a fitted style\)$"
+    with pytest.raises(ValueError, match=r"^unknown team style 'tiki'; known: " + known + tail):
         ScriptedTeam("tiki", P)
     assert ScriptedTeam(STYLES["counter"], P).style.name == "counter"
 

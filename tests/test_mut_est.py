@@ -180,9 +180,9 @@ def test_register_validates_the_name_and_is_idempotent(registry):
 
 
 def test_builtin_lists(registry):
-    assert base.known_estimators() == ["dnn", "helios", "joint", "kalman", "last_seen", "lstm"]
+    assert base.known_estimators() == ["cyrus2024", "dnn", "helios", "joint", "kalman", "last_seen", "lstm"]
     assert base.learned_estimators() == ("dnn", "lstm", "joint")
-    assert base.online_estimators() == ("last_seen", "helios", "kalman")
+    assert base.online_estimators() == ("last_seen", "helios", "kalman", "cyrus2024")
     assert registry.calls == ["ss2d_vision.estimators"]  # once, cached afterwards
 
 
@@ -215,8 +215,8 @@ def test_make_estimator_by_name_string_and_class(registry):
     assert isinstance(est, _Learned) and est.kw == {"checkpoint": "c"}
     est = base.make_estimator("tests.test_mut_est:_Learned", a=1)
     assert est.kw == {"a": 1}
-    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: dnn, helios, joint, kalman, "
-                                         r"last_seen, lstm$"):
+    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, helios, joint, "
+                                         r"kalman, last_seen, lstm$"):
         base.make_estimator("oracle")
     with pytest.raises(ValueError, match="^unknown estimator 3; known: "):
         base.make_estimator(3)
@@ -227,8 +227,8 @@ def test_make_estimator_by_name_string_and_class(registry):
 
 def test_check_online_estimator_message(registry):
     base.check_online_estimator("kalman")
-    with pytest.raises(ValueError, match=r"^policy must be one of last_seen, helios, kalman \(no checkpoint "
-                                         r"needed\), got 'dnn'$"):
+    with pytest.raises(ValueError, match=r"^policy must be one of last_seen, helios, kalman, cyrus2024 \(no "
+                                         r"checkpoint needed\), got 'dnn'$"):
         base.check_online_estimator("dnn", "policy")
     with pytest.raises(ValueError, match=r"^estimator must be one of"):
         base.check_online_estimator("nope")
@@ -240,8 +240,11 @@ def test_estimator_with_checkpoints_joins_the_folder(registry):
     assert est.kw == {"checkpoint": "/ck/learned_x"}
     for empty in (None, ""):
         with pytest.raises(ValueError, match=r"^estimator 'learned_x' needs --checkpoint-dir with "
-                                             r"learned_x\.safetensors$"):
+                                             r"learned_x\.safetensors \(or --checkpoint-dir pretrained: the "
+                                             r"shipped ones\)$"):
             base.estimator_with_checkpoints("learned_x", empty)
+    # "pretrained" is the shipped set: the estimator gets checkpoint="pretrained" (it resolves it)
+    assert base.estimator_with_checkpoints("learned_x", "pretrained").kw == {"checkpoint": "pretrained"}
     assert isinstance(base.estimator_with_checkpoints("last_seen", "/ck"), LastSeen)
 
 

@@ -708,7 +708,7 @@ def rcl_beside(path) -> Path | None:
     return None
 
 
-def _rcl_hearing(path, rcl, header, frames, seed: int) -> tuple[np.ndarray, np.ndarray, dict]:
+def _rcl_hearing(path, rcl, header, frames, seed: int, rules) -> tuple[np.ndarray, np.ndarray, dict]:
     """Whom each player heard in every frame of the log, and the message: ``(speaker (N, 23) int8, text (N, 23) S)``.
 
     The server's hearing rules on the rcl's says, attention and ears and the rcg's states
@@ -716,9 +716,7 @@ def _rcl_hearing(path, rcl, header, frames, seed: int) -> tuple[np.ndarray, np.n
     ``check-hear`` use; the random picks among several candidates seeded ``seed``, per listener).
     Speakers are object indices (-1: nothing heard); the text is the say as sent (latin-1 bytes).
     """
-    from ..realgames.check_hear import model_heard_logs
-
-    heard = model_heard_logs(path, rcl, seed=seed, parsed=(header, frames))
+    heard = rules(path, rcl, seed=seed, parsed=(header, frames))
     n = len(frames)
     size = max([len(h.text) for msgs in heard.values() for h in msgs] + [1])
     speaker = np.full((n, 23), -1, np.int8)
@@ -738,7 +736,7 @@ def _rcl_hearing(path, rcl, header, frames, seed: int) -> tuple[np.ndarray, np.n
     return speaker, text, info
 
 
-def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, rcl="auto"):
+def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, rcl="auto", hearing=None):
     """Recorded games (``Episode``) from a real game log, for training and benchmarks.
 
     The true states, view widths, necks and focus points are the log's; the see schedule is
@@ -749,7 +747,9 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, r
     game from one half).
 
     Hearing: with the game's text log (``rcl``: a path, ``"auto"`` = :func:`rcl_beside`, None =
-    none) every episode carries what each player heard from its teammates (``heard_rcl_speaker``
+    none) and the hearing rules (``hearing``: ``realgames.check_hear.model_heard_logs``, given by
+    the caller because ``io`` does not import ``realgames``; None = no hearing) every episode
+    carries what each player heard from its teammates (``heard_rcl_speaker``
     (T+1, 23) int8, the speaker's object index or -1, and ``heard_rcl_text`` (T+1, 23) bytes, the
     real say text; :func:`_rcl_hearing`), which ``replay_observations`` decodes into the trackers
     as the live match's hearing does; meta ``hearing`` says where it came from. Without an rcl
@@ -767,11 +767,11 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, r
     auto = isinstance(rcl, str) and rcl == "auto"
     if auto:
         rcl = rcl_beside(path)
-    hearing = None
-    if rcl is not None:
+    rules, hearing = hearing, None
+    if rcl is not None and rules is not None:
         if not Path(rcl).is_file():
             raise FileNotFoundError(f"text log not found: {rcl}")
-        hearing = _rcl_hearing(path, rcl, header, frames, seed)
+        hearing = _rcl_hearing(path, rcl, header, frames, seed, rules)
     cuts = [0, len(frames)]
     if halves:
         half = int(header.server_param.get("half_time", 300) * 10)
@@ -826,7 +826,10 @@ def rcg_episodes(path, *, seed: int = 0, halves: bool = False, parts: int = 1, r
                                "messages": int((arr["heard_rcl_speaker"] >= 0).sum()),
                                "extra_dropped_in_log": hearing[2]["extra_dropped"]}
         else:
-            meta["hearing_note"] = (f"no text log (.rcl) beside {path}: this episode has no hearing" if auto
-                                    else "no text log given: this episode has no hearing")
+            meta["hearing_note"] = (
+                "no hearing rules given (rcg_episodes(..., hearing=realgames.check_hear.model_heard_logs)): "
+                "this episode has no hearing" if rules is None and rcl is not None
+                else f"no text log (.rcl) beside {path}: this episode has no hearing" if auto
+                else "no text log given: this episode has no hearing")
         out.append(Episode(arr, meta))
     return out

@@ -240,8 +240,10 @@ def _episodes_of(kind: str, path: Path, seed: int) -> list[tuple[str, Episode]]:
             raise ValueError(msg if str(path) in msg else f"{path}: {msg}") from None
     from ss2d_env.io.rcg import rcg_episodes
 
+    from .check_hear import model_heard_logs
+
     try:
-        eps = rcg_episodes(path, seed=seed)
+        eps = rcg_episodes(path, seed=seed, hearing=model_heard_logs)
     except (ValueError, OSError, EOFError, zlib.error, UnicodeDecodeError) as exc:
         msg = _one_line(exc)
         raise ValueError(msg if str(path) in msg else f"{path}: corrupt game log ({msg})") from None

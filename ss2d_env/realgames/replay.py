@@ -40,6 +40,8 @@ def replay_rcg(game: str | os.PathLike[str], estimators: Sequence[str], out: str
     from ss2d_env.io.rcg import rcg_episodes
     from ss2d_env.study.accuracy import run_benchmark
 
+    from .check_hear import model_heard_logs
+
     game = Path(game)
     if not game.is_file():
         raise FileNotFoundError(f"game log not found: {game}")
@@ -52,7 +54,7 @@ def replay_rcg(game: str | os.PathLike[str], estimators: Sequence[str], out: str
         raise ValueError("no observers given")
     check_output_dir(out, inputs=[game])
     with tempfile.TemporaryDirectory() as tmp:
-        for i, ep in enumerate(rcg_episodes(game)):
+        for i, ep in enumerate(rcg_episodes(game, hearing=model_heard_logs)):
             write_episode(Path(tmp) / f"game_{i:05d}.npz", ep)
         return run_benchmark(tmp, list(estimators), out, checkpoint_dir=checkpoint_dir, observers=indices,
                              min_n=min_n, progress=progress)

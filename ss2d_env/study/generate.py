@@ -75,7 +75,7 @@ def _read_dataset_json(out: Path) -> dict | None:
     return data
 
 
-def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed: int = 0) -> dict:
+def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed: int = 0, hearing=None) -> dict:
     """Episodes from every ``*.rcg`` / ``*.rcg.gz`` below ``folder`` (real games); written atomically.
 
     ``halves`` (bool) splits each game at the second half; ``parts`` (>= 1) cuts each piece into
@@ -83,7 +83,8 @@ def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed
     data set of simulated games is refused. Each log's text log beside it (``game.rcl.gz`` beside
     ``game.rcg.gz``: ``io.rcg.rcl_beside``) gives its episodes the real game's hearing
     (``io.rcg.rcg_episodes``); a log without one gives episodes without hearing, with a one-line
-    note on stderr (and in ``dataset.json``'s ``no_hearing``). A malformed or truncated rcl
+    note on stderr (and in ``dataset.json``'s ``no_hearing``). ``hearing``: the hearing rules
+    (``realgames.check_hear.model_heard_logs``; the command passes them; None: no hearing). A malformed or truncated rcl
     stops the run with an error naming the file.
     """
     from ss2d_env.io.rcg import rcg_episodes, rcl_beside
@@ -108,10 +109,10 @@ def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed
         n = 0
         deaf = []
         for log in tqdm(logs, desc="rcg", unit="log"):
-            if rcl_beside(log) is None:
+            if rcl_beside(log) is None or hearing is None:
                 deaf.append(str(log))
                 tqdm.write(f"note: no text log (.rcl) beside {log}: its episodes have no hearing", file=sys.stderr)
-            for ep in rcg_episodes(log, seed=seed + n, halves=bool(halves), parts=int(parts)):
+            for ep in rcg_episodes(log, seed=seed + n, halves=bool(halves), parts=int(parts), hearing=hearing):
                 ep.meta["game_index"] = n
                 write_episode(_game_path(out, n), ep)
                 n += 1
