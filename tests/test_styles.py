@@ -313,3 +313,20 @@ def test_the_style_file_names_the_scripted_bases_and_fields():
     assert set(SCRIPTED_STYLES) == set(STYLES)
     numbers = {f.name for f in fields(TeamStyle)} - {"name", "formation", "fitted", "kickoff", "set_play_wait"}
     assert set(STYLE_OVERRIDES) == numbers
+
+
+def test_the_shipped_styles_load_by_name_and_a_path_is_a_path(tmp_path):
+    from ss2d_env.core.teams.fitted import SHIPPED_DIR, shipped_styles, style_path
+    from ss2d_env.core.teams.scripted import resolve_style
+
+    assert shipped_styles() == ["cyrus2dbase", "helios-base"]
+    assert style_path("style:helios-base") == SHIPPED_DIR / "helios-base.json"
+    assert style_path("style:./helios-base") == Path("./helios-base")  # a path stays a path
+    for name in shipped_styles():
+        s = resolve_style(f"style:{name}")
+        assert s.fitted.table.shape[:2] == (4, 11) and s.walk_gain == 40.0
+        prov = json.loads((SHIPPED_DIR / f"{name}.json").read_text())["provenance"]
+        assert prov["games"] and all(g["sha256"] for g in prov["games"])  # fitted from named, hashed logs
+    # helios-base: 2 and 3 the centre backs, 4 and 5 the full backs (the role of each unum, from the logs)
+    home = np.array(resolve_style("style:helios-base").formation)
+    assert abs(home[1, 1]) < 10 and abs(home[2, 1]) < 10 and abs(home[3, 1]) > 10 and abs(home[4, 1]) > 10

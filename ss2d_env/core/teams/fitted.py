@@ -34,7 +34,8 @@ import numpy as np
 
 __all__ = ["MODE_GROUPS", "PLAY_ON", "OWN_SET_PLAY", "OPP_SET_PLAY", "KICK_OFF", "STYLE_PREFIX", "STYLE_FORMAT",
            "load_style", "style_path", "is_style_name", "mode_group", "bilinear", "style_digest",
-           "SET_PLAY_KINDS", "FittedFormation", "FittedStyle", "SCRIPTED_STYLES", "STYLE_OVERRIDES"]
+           "SET_PLAY_KINDS", "FittedFormation", "FittedStyle", "shipped_styles", "SHIPPED_DIR", "SCRIPTED_STYLES",
+           "STYLE_OVERRIDES"]
 
 PLAY_ON, OWN_SET_PLAY, OPP_SET_PLAY, KICK_OFF = 0, 1, 2, 3
 MODE_GROUPS = ("play_on", "own_set_play", "opp_set_play", "kick_off")
@@ -49,6 +50,7 @@ _OFFENCES = ("foul_charge", "foul_push", "foul_multiple_attack", "foul_ballout",
 _KICK_OFF_KINDS = ("kick_off", "goal", "before_kick_off", "first_half_over", "time_over", "time_up",
                    "time_extended", "time_up_without_a_team", "half_time")
 _CACHE: dict = {}
+SHIPPED_DIR = Path(__file__).resolve().parent.parent / "data" / "styles"  # fitted from the public real games
 SCRIPTED_STYLES = ("possession", "pressing", "counter")  # the bases (``scripted.STYLES``' names; tested equal)
 # the TeamStyle fields a style file may override (the numbers of the scripted rules)
 STYLE_OVERRIDES = ("ball_follow_x", "ball_follow_y", "chasers", "shoot_range", "pass_bias", "dribble_speed",
@@ -111,11 +113,19 @@ def is_style_name(name) -> bool:
     return isinstance(name, str) and name.startswith(STYLE_PREFIX)
 
 
+def shipped_styles() -> list[str]:
+    """The names of the styles that ship with the package (``style:NAME``; ``ss2d_env/core/data/styles``)."""
+    return sorted(p.stem for p in SHIPPED_DIR.glob("*.json"))
+
+
 def style_path(name: str) -> Path:
-    """The file of a ``style:PATH`` team name."""
+    """The file of a ``style:PATH`` team name; ``style:NAME`` without a folder or suffix is a shipped style."""
     if not is_style_name(name) or not name[len(STYLE_PREFIX):].strip():
         raise ValueError(f"a fitted team style is named style:PATH, got {name!r}")
-    return Path(name[len(STYLE_PREFIX):].strip()).expanduser()
+    text = name[len(STYLE_PREFIX):].strip()
+    if "/" not in text and "\\" not in text and not text.endswith(".json") and (SHIPPED_DIR / f"{text}.json").is_file():
+        return SHIPPED_DIR / f"{text}.json"
+    return Path(text).expanduser()
 
 
 def style_digest(name: str) -> str:
