@@ -30,6 +30,25 @@ bench: install
 fidelity: install
 	$(BIN)/ss2d fidelity score ../shared/data/rcssserver/see_public.jsonl.gz
 
+# sim-to-real (docs/sim2real.md; needs ../shared/data, ~40 min on 2 cores): fit the two styles from the public
+# real games, play 42 games with them, train the shipped dnn, score it on the real games with compare-beliefs
+SHARED ?= ../shared/data/helios_games
+SR ?= out/sim2real
+.PHONY: sim2real styles
+styles: install
+	$(BIN)/ss2d style fit $(SHARED)/game0 $(SHARED)/game1 --team helios-base --out ss2d_env/core/data/styles/helios-base.json
+	$(BIN)/ss2d style fit $(SHARED)/game7 --team Cyrus2DBase --out ss2d_env/core/data/styles/cyrus2dbase.json
+
+sim2real: install
+	$(BIN)/ss2d generate --games 24 --teams style:helios-base,style:helios-base --out $(SR)/hh --seed 0
+	$(BIN)/ss2d generate --games 12 --teams style:cyrus2dbase,style:helios-base --out $(SR)/ch --seed 1000
+	$(BIN)/ss2d generate --games 6 --teams style:helios-base,style:cyrus2dbase --out $(SR)/hc --seed 2000
+	$(BIN)/python benchmarks/merge_episodes.py $(SR)/mix $(SR)/hh $(SR)/ch $(SR)/hc
+	$(BIN)/ss2d train --estimator dnn --data $(SR)/mix --out $(SR)/ck/dnn --observers l_5,l_9,l_10,r_5,r_9,r_10,l_7,r_7 \
+		--epochs 10 --patience 3 --model-config '{"reach": true}'
+	$(BIN)/python benchmarks/real_games_table.py --games $(SHARED)/game0 $(SHARED)/game1 $(SHARED)/game7 \
+		--checkpoint-dir $(SR)/ck --estimators dnn --out $(SR)/real
+
 # mutation score per module (slow, outside CI): one module at a time, niced, 1 worker, <= 10 min each
 .PHONY: mutation
 mutation: install

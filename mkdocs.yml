@@ -11,6 +11,7 @@ nav:
   - How the scripted players look: looking.md
   - Environments: envs.md
   - Estimators and benchmark: estimators.md
+  - From simulated to real games (styles, sim-to-real): sim2real.md
   - Game logs (rcg) and real games: rcg.md
   - Physics (rcssserver 19) and check-physics: physics.md
   - Game statistics and calibration: game_stats.md

@@ -23,8 +23,26 @@ OBSERVERS = ["l_5", "l_9", "l_10", "r_5", "r_9"]
 BUCKETS = ["0", "1", "2", "3", "4", "5", "6-10", ">10"]
 
 
-def run(games: list[str], checkpoint_dir: str, estimators: list[str], out: Path) -> dict:
-    """{game: summary["field"]["players"]} after compare-beliefs on each game (cached in ``out``)."""
+def second_half(game: str) -> tuple[int, int]:
+    """(first, stop) frames of the second half of a game folder's log (cycle > half time)."""
+    from ss2d_env.io.rcg import read_rcg
+    from ss2d_env.realgames.game_dir import rcg_path
+
+    header, frames = read_rcg(rcg_path(game))
+    half = int(header.server_param.get("half_time", 300) * 10)
+    n, first = 0, None
+    for fr in frames:
+        if first is None and fr.cycle > half:
+            first = fr.frame
+        n += 1
+    return first, n
+
+
+def run(games: list[str], checkpoint_dir: str, estimators: list[str], out: Path, *, second: bool = False) -> dict:
+    """{game: summary["field"]["players"]} after compare-beliefs on each game (cached in ``out``).
+
+    ``second``: score only the second half (the first half is the real-log route's training data).
+    """
     tables = {}
     for g in games:
         name = Path(g).name
@@ -33,11 +51,14 @@ def run(games: list[str], checkpoint_dir: str, estimators: list[str], out: Path)
         want = ["helios", *estimators]
         if summary_path.exists():
             s = json.loads(summary_path.read_text())
-            if s["config"]["estimators"] == want and s["config"]["checkpoint_dir"] == str(checkpoint_dir):
+            if (s["config"]["estimators"] == want and s["config"]["checkpoint_dir"] == str(checkpoint_dir)
+                    and bool(s["config"]["score_frames"]) == second):
                 tables[name] = s["field"]["players"]
                 continue
         hear = "recorded" if heard_paths(g) else "model"
-        s = compare_beliefs(g, OBSERVERS, want, dest, checkpoint_dir=checkpoint_dir, hear=hear, progress=False)
+        frames = second_half(g) if second else None
+        s = compare_beliefs(g, OBSERVERS, want, dest, checkpoint_dir=checkpoint_dir, hear=hear, progress=False,
+                            score_frames=frames)
         tables[name] = s["field"]["players"]
     return tables
 
@@ -105,9 +126,10 @@ def main(argv=None) -> int:
     ap.add_argument("--checkpoint-dir", required=True, help="checkpoint folder, or pretrained")
     ap.add_argument("--estimators", default="dnn", help="learned estimators, comma-separated")
     ap.add_argument("--out", default="out/real_games", help="folder for each game's compare-beliefs output")
+    ap.add_argument("--second-half", action="store_true", help="score the second halves only")
     args = ap.parse_args(argv)
     ests = [e for e in args.estimators.split(",") if e]
-    tables = run(args.games, args.checkpoint_dir, ests, Path(args.out))
+    tables = run(args.games, args.checkpoint_dir, ests, Path(args.out), second=args.second_half)
     text = report(tables, ests)
     print(text)
     (Path(args.out) / "table.md").write_text(text)
