@@ -89,3 +89,62 @@ def test_pretrained_resolves_to_the_shipped_checkpoints():
     for kind in missing:
         with pytest.raises(ValueError, match=f"no pretrained '{kind}' checkpoint ships"):
             resolve_checkpoint("pretrained", kind)
+
+
+def _still_model(tmp_path):
+    """A dnn checkpoint whose correction is 0 (zero weights, reach): it predicts the slots as they are."""
+    from estimators.learned.checkpoint import save_checkpoint
+
+    cfg = ModelConfig(kind="dnn", reach=True, hidden=[4])
+    model = build_model(cfg)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.zero_()
+    save_checkpoint(tmp_path / "dnn", model, cfg)
+    return tmp_path / "dnn_online"  # not there: the dnn beside it is read
+
+
+def _obs(pos_j, count_j, observer=9, j=16):
+    from estimators.base import Observation
+
+    pos = np.zeros((23, 2))
+    pos[observer] = (-10.0, 0.0)
+    pos[j] = pos_j
+    counts = np.full(23, 1000)
+    counts[observer] = 0
+    counts[j] = count_j
+    seen = counts == 0
+    return Observation(0, observer, pos, np.zeros((23, 2)), np.zeros(23), counts, counts, counts, seen, seen)
+
+
+def test_online_adaptation_learns_the_error_of_a_resighting_by_hand(tmp_path):
+    from estimators.learned.online import OnlineDNNEstimator
+
+    est = OnlineDNNEstimator(_still_model(tmp_path), rate=0.2, min_gap=3, ramp=10)
+    est.update(_obs((0.0, 0.0), 0))
+    for k in range(1, 6):  # unseen 5 cycles: the model keeps (0, 0)
+        est.update(_obs((0.0, 0.0), k))
+    assert est.predict().pos[16] == pytest.approx([0.0, 0.0])
+    est.update(_obs((3.0, 0.0), 0))  # seen again 3 m away: bias = 0.2 x (3, 0)
+    assert est.bias[16] == pytest.approx([0.6, 0.0]) and est.resightings[16] == 1
+    assert est.predict().pos[16] == pytest.approx([3.0, 0.0])  # a fresh sighting is kept
+    for k in range(1, 6):
+        est.update(_obs((3.0, 0.0), k))
+    # unseen 5 cycles: the model's (3, 0) plus 5/10 of the bias
+    assert est.predict().pos[16] == pytest.approx([3.3, 0.0])
+    est.update(_obs((3.0, 0.0), 0))  # seen again where the model said: the bias decays to 0.8 x 0.6
+    assert est.bias[16] == pytest.approx([0.48, 0.0])
+    est.reset()
+    assert not est.bias.any()
+
+
+def test_online_adaptation_ignores_short_gaps(tmp_path):
+    from estimators.learned.online import OnlineDNNEstimator
+
+    est = OnlineDNNEstimator(_still_model(tmp_path), min_gap=3)
+    est.update(_obs((0.0, 0.0), 0))
+    est.update(_obs((0.0, 0.0), 1))
+    est.update(_obs((5.0, 0.0), 0))  # unseen only 1 cycle: not a re-sighting
+    assert not est.bias.any()
+    with pytest.raises(ValueError, match="need 0 < rate <= 1"):
+        OnlineDNNEstimator(_still_model(tmp_path), rate=0.0)

@@ -1,0 +1,71 @@
+"""Online adaptation of a learned estimator during a game, from re-sightings (``dnn_online``).
+
+The seed paper's future work: a model trained on some teams meets a new opponent whose formation
+it does not know. Each time a player is seen again after ``min_gap`` or more cycles unseen, the
+model's last estimate of it (made the cycle before, before the sighting) is compared with the
+sighting: that difference is the model's error on this player in this game. A per-player bias
+[m, world frame] follows those errors (exponential average, weight ``rate`` per re-sighting) and is
+added to the model's later estimates of that player, in proportion to how long it has been unseen
+(``min(pos_count, ramp) / ramp``: a fresh sighting is kept as it is). The ball is never adapted.
+
+It wraps the ``dnn`` checkpoint: ``make_estimator("dnn_online", checkpoint=PATH_OR_PRETRAINED)``; with
+``--checkpoint-dir DIR`` it reads ``DIR/dnn_online`` if there is one, else ``DIR/dnn``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..base import COUNT_MAX, Observation, WorldEstimate
+from .dnn import DNNEstimator
+
+__all__ = ["OnlineDNNEstimator"]
+
+
+class OnlineDNNEstimator(DNNEstimator):
+    """``dnn`` plus a per-player bias learnt from re-sightings during the game (module docstring)."""
+
+    def __init__(self, checkpoint=None, *, threads: int | None = None, rate: float = 0.2, min_gap: int = 3,
+                 ramp: int = 10) -> None:
+        if checkpoint is not None and str(checkpoint) != "pretrained":
+            p = Path(checkpoint)
+            if p.name == "dnn_online" and not p.with_suffix(".safetensors").exists():
+                checkpoint = p.with_name("dnn")
+        if not (0.0 < rate <= 1.0) or min_gap < 1 or ramp < 1:
+            raise ValueError(f"need 0 < rate <= 1, min_gap >= 1, ramp >= 1; got {rate}, {min_gap}, {ramp}")
+        self.rate, self.min_gap, self.ramp = float(rate), int(min_gap), int(ramp)
+        super().__init__(checkpoint, threads=threads)
+
+    def reset(self, *, params=None, seed: int | None = None) -> None:
+        """A new game: the biases are forgotten."""
+        super().reset(params=params, seed=seed)
+        self.bias = np.zeros((23, 2))
+        self.resightings = np.zeros(23, dtype=np.int64)
+        self._last_pos: np.ndarray | None = None
+        self._last_count: np.ndarray | None = None
+
+    def update(self, obs: Observation) -> None:
+        """Learn from this cycle's re-sightings (against last cycle's estimate), then step the model."""
+        if self._last_pos is not None:
+            back = (obs.pos_count == 0) & (self._last_count >= self.min_gap - 1) & (self._last_count < COUNT_MAX)
+            back[0] = back[obs.observer] = False
+            back &= np.isfinite(obs.pos).all(axis=1) & np.isfinite(self._last_pos).all(axis=1)
+            if back.any():
+                err = obs.pos[back] - self._last_pos[back]
+                self.bias[back] += self.rate * (err - self.bias[back])
+                self.resightings[back] += 1
+        super().update(obs)
+        self._last_pos = DNNEstimator.predict(self).pos.copy()  # the model's own estimate: its errors are learnt
+        self._last_count = obs.pos_count.copy()
+
+    def predict(self) -> WorldEstimate:
+        """The model's estimate plus each player's bias, weighted by how long it has been unseen."""
+        est = super().predict()
+        if self._obs is None:
+            return est
+        w = np.minimum(self._obs.pos_count, self.ramp) / self.ramp
+        w[0] = w[self._obs.observer] = 0.0
+        w[self._obs.pos_count >= COUNT_MAX] = 0.0
+        return WorldEstimate(est.pos + w[:, None] * self.bias, est.vel, est.error)
