@@ -148,3 +148,23 @@ def test_online_adaptation_ignores_short_gaps(tmp_path):
     assert not est.bias.any()
     with pytest.raises(ValueError, match="need 0 < rate <= 1"):
         OnlineDNNEstimator(_still_model(tmp_path), rate=0.0)
+
+
+def test_the_trust_gate_falls_back_to_the_slot_when_the_model_is_wrong(tmp_path):
+    from estimators.learned.checkpoint import save_checkpoint
+    from estimators.learned.online import OnlineDNNEstimator
+
+    model = _saturated("dnn", 1.0)  # always the slot + the whole reach on both axes: a wrong model
+    save_checkpoint(tmp_path / "dnn", model, model.cfg)
+    est = OnlineDNNEstimator(tmp_path / "dnn", rate=0.2, min_gap=3, ramp=10)
+    est.update(_obs((0.0, 0.0), 0))
+    for k in range(1, 6):
+        est.update(_obs((0.0, 0.0), k))
+    assert est.predict().pos[16] == pytest.approx([2.0 + 6.0, 8.0])  # reach at pos_count 5: 2 + 1.2 x 5
+    est.update(_obs((0.0, 0.0), 0))  # seen again where it was: the model was 8 m x sqrt 2 off, the slot 0
+    # err_model = 1 + 0.2 (11.31 - 1) = 3.06, err_slot = 1 + 0.2 (0 - 1) = 0.8: g = (0.8 / 3.06)^4 = 0.0047
+    assert est.trust()[16] == pytest.approx((0.8 / (1 + 0.2 * (8.0 * 2 ** 0.5 - 1))) ** 4)
+    for k in range(1, 6):
+        est.update(_obs((0.0, 0.0), k))
+    assert np.hypot(*est.predict().pos[16]) < 0.05  # the slot, nearly
+    assert est.trust()[0] == 1.0 and est.trust()[5] == 1.0  # untouched players keep the model

@@ -8,6 +8,12 @@ sighting: that difference is the model's error on this player in this game. A pe
 added to the model's later estimates of that player, in proportion to how long it has been unseen
 (``min(pos_count, ramp) / ramp``: a fresh sighting is kept as it is). The ball is never adapted.
 
+A trust gate guards against a model that does not know the opponents at all: at each
+re-sighting the distance of the sighting to the model's estimate and to the slot's last position
+(what ``last_seen`` says) are averaged per player the same way (both start at 1 m); the estimate
+is ``slot + g (model + bias - slot)`` with ``g = min(1, (e_slot / e_model)^4)``: 1 while the model
+does at least as well as the slot, falling fast when it does worse (1.2x: 0.48, 2x: 0.06).
+
 It wraps the ``dnn`` checkpoint: ``make_estimator("dnn_online", checkpoint=PATH_OR_PRETRAINED)``; with
 ``--checkpoint-dir DIR`` it reads ``DIR/dnn_online`` if there is one, else ``DIR/dnn``.
 """
@@ -43,6 +49,9 @@ class OnlineDNNEstimator(DNNEstimator):
         super().reset(params=params, seed=seed)
         self.bias = np.zeros((23, 2))
         self.resightings = np.zeros(23, dtype=np.int64)
+        self.err_model = np.ones(23)  # [m] averaged re-sighting errors of the model and of the slot
+        self.err_slot = np.ones(23)
+        self._last_slot: np.ndarray | None = None
         self._last_pos: np.ndarray | None = None
         self._last_count: np.ndarray | None = None
 
@@ -52,20 +61,36 @@ class OnlineDNNEstimator(DNNEstimator):
             back = (obs.pos_count == 0) & (self._last_count >= self.min_gap - 1) & (self._last_count < COUNT_MAX)
             back[0] = back[obs.observer] = False
             back &= np.isfinite(obs.pos).all(axis=1) & np.isfinite(self._last_pos).all(axis=1)
+            back &= np.isfinite(self._last_slot).all(axis=1)
             if back.any():
                 err = obs.pos[back] - self._last_pos[back]
                 self.bias[back] += self.rate * (err - self.bias[back])
                 self.resightings[back] += 1
+                e_model = np.hypot(*err.T)
+                e_slot = np.hypot(*(obs.pos[back] - self._last_slot[back]).T)
+                self.err_model[back] += self.rate * (e_model - self.err_model[back])
+                self.err_slot[back] += self.rate * (e_slot - self.err_slot[back])
         super().update(obs)
         self._last_pos = DNNEstimator.predict(self).pos.copy()  # the model's own estimate: its errors are learnt
         self._last_count = obs.pos_count.copy()
+        self._last_slot = obs.pos.copy()
+
+    def trust(self) -> np.ndarray:
+        """(23,) the gate ``g``: how far the estimate goes from the slot towards the adapted model."""
+        return np.minimum(1.0, (self.err_slot / np.maximum(self.err_model, 1e-6)) ** 4)
 
     def predict(self) -> WorldEstimate:
-        """The model's estimate plus each player's bias, weighted by how long it has been unseen."""
+        """The model's estimate plus each player's bias, weighted by how long it has been unseen, gated by trust."""
         est = super().predict()
         if self._obs is None:
             return est
         w = np.minimum(self._obs.pos_count, self.ramp) / self.ramp
         w[0] = w[self._obs.observer] = 0.0
         w[self._obs.pos_count >= COUNT_MAX] = 0.0
-        return WorldEstimate(est.pos + w[:, None] * self.bias, est.vel, est.error)
+        adapted = est.pos + w[:, None] * self.bias
+        g = self.trust()
+        g[0] = g[self._obs.observer] = 1.0
+        slot = self._obs.pos
+        ok = np.isfinite(slot).all(axis=1)
+        pos = np.where(ok[:, None], slot + g[:, None] * (adapted - np.where(ok[:, None], slot, 0.0)), adapted)
+        return WorldEstimate(pos, est.vel, est.error)
