@@ -115,8 +115,28 @@ def _online() -> list[str]:
     return list(online_estimators())
 
 
-def _is_target(name: str) -> bool:  # a "module:Class" estimator
-    return ":" in name
+def _is_target(name: str) -> bool:
+    """A ``module:Class`` estimator whose module imports (else one line saying how to make it importable)."""
+    if ":" not in name:
+        return False
+    from estimators.base import load_target
+
+    try:
+        load_target(name)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return True
+
+
+def _online_estimator(text: str) -> str:
+    """An argparse type: an estimator that runs without a checkpoint (a name or module:Class)."""
+    from estimators.base import check_online_estimator
+
+    try:
+        check_online_estimator(text, "--estimator")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
 
 
 def _policies() -> list[str]:
@@ -185,6 +205,9 @@ def _generate(args) -> int:
     from .study.generate import generate, generate_from_rcg
 
     if args.from_rcg:
+        if args.permute_roles or args.formation_jitter:
+            raise ValueError("--permute-roles / --formation-jitter randomise simulated teams; a real log "
+                             "(--from-rcg) is played as it was")
         from .realgames.check_hear import model_heard_logs
 
         res = generate_from_rcg(args.from_rcg, args.out, halves=args.halves, parts=args.parts, seed=args.seed,
@@ -199,7 +222,8 @@ def _generate(args) -> int:
         require("ray", "ray", what="ss2d generate --backend ray")
     res = generate(args.games, args.out, teams=args.teams, workers=args.workers, seed=args.seed,
                    cycles=args.cycles, backend=args.backend, ray_address=args.ray_address,
-                   communication=not args.no_communication)
+                   communication=not args.no_communication, permute_roles=args.permute_roles,
+                   formation_jitter=args.formation_jitter)
     print(f"{res['generated']} games written ({res['skipped_existing']} already there) to {args.out} "
           f"in {res['wall_s']} s with {res['workers']} workers"
           + (f": {res['games_per_minute']} games/minute" if res["games_per_minute"] else ""))
@@ -557,6 +581,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="where games run: a local process pool, or Ray (needs the ray extra)")
     p.add_argument("--ray-address", default=None, help="ray.init(address=...) for --backend ray")
+    p.add_argument("--permute-roles", action="store_true",
+                   help="style randomisation: shuffle each team's field roles across unums 2..11, per game")
+    p.add_argument("--formation-jitter", type=positive_float, default=0.0, metavar="M",
+                   help="style randomisation: one N(0, M^2) offset [m] per field player and axis, per game")
     _add_no_communication(p)
 
     from estimators.base import learned_estimators
@@ -674,7 +702,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles per episode")
     p.add_argument("--agent", type=_player, default="left_9", help="the looking player, e.g. l_9 or 9")
-    p.add_argument("--estimator", choices=_online(), default="helios", help="estimator whose error is scored")
+    p.add_argument("--estimator", type=_online_estimator, default="helios", help=f"estimator whose error is scored, of: {', '.join(_online())} or module:Class")
     p.add_argument("--out", default=None, help="output folder for summary.json, summary.md, policies.png")
     p = _command(vsub, "goals", "goals of a belief team looking with each policy vs a true-state team", _view_goals)
     p.add_argument("--policy", type=_name_list(_conditions, "condition", _is_policy_file),
@@ -685,8 +713,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=500, help="first game seed")
     p.add_argument("--cycles", type=positive_int, default=6000, help="cycles per game")
     p.add_argument("--style", choices=tuple(STYLES), default="possession", help="scripted style of both teams")
-    p.add_argument("--estimator", choices=_online(), default="helios",
-                   help="what the belief team's players estimate with")
+    p.add_argument("--estimator", type=_online_estimator, default="helios",
+                   help=f"what the belief team's players estimate with, of: {', '.join(_online())} or module:Class")
     p.add_argument("--workers", type=positive_int, default=2, help="processes")
     p.add_argument("--out", default=None, help="output folder for goals.json, goals.md, goals.png")
 

@@ -43,13 +43,15 @@ from .stamina import recover_all, update_stamina
 from .teams.decide_kernel import side_frames
 from .teams.fitted import mode_group
 from .teams.looking import DirCounts
-from .teams.scripted import ScriptedTeam, TeamPair, known_style
+from .teams.randomise import randomise_style
+from .teams.scripted import ScriptedTeam, TeamPair, known_style, resolve_style
 from .teams.talk import wait_behaviour, wait_requests
 from .tracker import Tracker
 
 __all__ = ["MatchConfig", "Match", "DecisionHook", "object_names", "SENSOR_MODES", "sense_and_track"]
 
 SENSOR_MODES = ("quantize", "gaussian")
+STYLE_STREAM = 0x57E1  # the style randomisation's stream: default_rng([sensor_seed, STYLE_STREAM])
 
 
 def object_names() -> list[str]:
@@ -72,6 +74,10 @@ class MatchConfig:
     max_cycles: int | None = None  # stop early (None: params.game_cycles = 6000)
     player_types: str = "helios"  # who gets which heterogeneous type: "helios", "random" or "default" (all 0)
     communication: bool = True  # teammates say and hear (helios-base's messages, rcssserver 19's hear rules)
+    # style randomisation for training data (teams.randomise): per game and side, the field players'
+    # roles shuffled across unums 2..11, and one N(0, sigma^2) offset [m] per field player and axis
+    permute_roles: bool = False
+    formation_jitter: float = 0.0  # [m] sigma of the per-player formation offset (0: none)
 
     def __post_init__(self) -> None:
         if isinstance(self.params, dict):
@@ -92,6 +98,12 @@ class MatchConfig:
             raise ValueError("MatchConfig.self_localization needs landmarks=True (flags to localise from)")
         if self.player_types not in TYPE_ASSIGNMENTS:
             raise ValueError(f"MatchConfig.player_types must be one of {TYPE_ASSIGNMENTS}, got {self.player_types!r}")
+        if not isinstance(self.permute_roles, bool):
+            raise ValueError(f"MatchConfig.permute_roles must be true or false, got {self.permute_roles!r}")
+        j = self.formation_jitter
+        if isinstance(j, bool) or not isinstance(j, (int, float)) or not np.isfinite(j) or j < 0:
+            raise ValueError(f"MatchConfig.formation_jitter must be a finite number >= 0 [m], got {j!r}")
+        object.__setattr__(self, "formation_jitter", float(j))
         if self.max_cycles is not None and (not isinstance(self.max_cycles, int) or self.max_cycles < 1):
             raise ValueError(f"MatchConfig.max_cycles must be a positive int or None, got {self.max_cycles!r}")
 
@@ -172,7 +184,13 @@ class Match:
             p.player_accel_max))
         self._foul = None  # (side, tackler position) of a foul called this cycle
         self.referee = Referee(p)
-        self.teams = (ScriptedTeam(self.config.left_team, p), ScriptedTeam(self.config.right_team, p))
+        styles = [resolve_style(self.config.left_team), resolve_style(self.config.right_team)]
+        if self.config.permute_roles or self.config.formation_jitter > 0:
+            # a stream of its own, from the sensor seed: a game without randomisation draws nothing
+            style_rng = np.random.default_rng([self.sensor_seed, STYLE_STREAM])
+            styles = [randomise_style(st, style_rng, permute_roles=self.config.permute_roles,
+                                      formation_jitter=self.config.formation_jitter) for st in styles]
+        self.teams = (ScriptedTeam(styles[0], p), ScriptedTeam(styles[1], p))
         self.pair = TeamPair(self.teams)
         self.pair.set_types(self.types)
         self.referee.set_play_waits = tuple(dict(t.style.set_play_wait) for t in self.teams)

@@ -147,12 +147,16 @@ def _game_path(out: Path, index: int) -> Path:
     return out / f"game_{index:05d}.npz"
 
 
-def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None, communication: bool = True) -> dict:
+def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None, communication: bool = True,
+                 permute_roles: bool = False, formation_jitter: float = 0.0) -> dict:
     """What makes two runs the same data set (stored in ``dataset.json``; compared on resume).
 
     ``cycles`` is resolved (None -> the params' ``game_cycles``); the dict is JSON-normalised.
+    The style randomisation (``randomise``) is part of it only when asked for, so that a data set
+    of plain games keeps the identity it had before the option existed.
     """
-    config = MatchConfig(left_team=teams[0], right_team=teams[1], max_cycles=cycles, communication=communication)
+    config = MatchConfig(left_team=teams[0], right_team=teams[1], max_cycles=cycles, communication=communication,
+                         permute_roles=permute_roles, formation_jitter=formation_jitter)
     from ss2d_env import __version__
 
     ident = {"kind": KIND, "version": EPISODE_VERSION, "package_version": __version__, "seed": int(seed),
@@ -160,6 +164,8 @@ def run_identity(*, teams: tuple[str, str], seed: int, cycles: int | None, commu
              "communication": bool(communication), "params": dataclasses.asdict(config.params)}
     if any(is_style_name(t) for t in teams):  # a fitted style is its file's content: a changed file is another data set
         ident["style_sha256"] = [style_digest(t) if is_style_name(t) else None for t in teams]
+    if config.permute_roles or config.formation_jitter > 0:
+        ident["randomise"] = {"permute_roles": config.permute_roles, "formation_jitter": config.formation_jitter}
     return json.loads(json.dumps(ident))
 
 
@@ -181,9 +187,9 @@ def _check_identity(out: Path, ident: dict) -> None:
     if prev.get("kind") != KIND:
         raise ValueError(f"{out}/dataset.json is not from this version of ss2d generate (kind "
                          f"{prev.get('kind')!r}); use another folder")
-    for field in _IDENTITY:
-        if prev.get(field) != ident[field]:
-            diff = _differs(field, prev.get(field), ident[field])
+    for field in (*_IDENTITY, "randomise"):
+        if prev.get(field) != ident.get(field):
+            diff = _differs(field, prev.get(field), ident.get(field))
             raise ValueError(f"{out} holds another data set: different {diff}; "
                              "resume with the same arguments or use another folder")
 
@@ -258,7 +264,8 @@ def _play_one(args) -> tuple[int, float]:
 
 def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] = ("possession", "pressing"),
              workers: int | None = None, seed: int = 0, cycles: int | None = None, backend: str = "process",
-             ray_address: str | None = None, progress: bool = True, communication: bool = True) -> dict:
+             ray_address: str | None = None, progress: bool = True, communication: bool = True,
+             permute_roles: bool = False, formation_jitter: float = 0.0) -> dict:
     """Generate games ``0..games-1`` into ``out`` (resuming a run with the same arguments); return a summary.
 
     Args:
@@ -269,6 +276,8 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
         seed: the run's seed; game ``i`` is seeded ``game_seed(seed, i)``.
         cycles: cycles per game (>= 1; None: a full game, 6000).
         communication: the teams talk and hear (``MatchConfig.communication``; part of the run's identity).
+        permute_roles: shuffle each team's field roles across unums 2..11, per game (``teams.randomise``).
+        formation_jitter: [m] sigma of each field player's per-game formation offset (0: none).
         backend: ``"process"`` (a local process pool) or ``"ray"``.
         ray_address: ``ray.init(address=...)`` for the ray backend.
         progress: show a progress bar and report regenerated games on stderr.
@@ -295,8 +304,11 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
     games, seed = int(games), int(seed)
     if not isinstance(communication, (bool, np.bool_)):
         raise ValueError(f"communication must be True or False, got {communication!r}")
+    if not isinstance(permute_roles, (bool, np.bool_)):
+        raise ValueError(f"permute_roles must be True or False, got {permute_roles!r}")
     ident = run_identity(teams=teams, seed=seed, cycles=None if cycles is None else int(cycles),
-                         communication=bool(communication))
+                         communication=bool(communication), permute_roles=bool(permute_roles),
+                         formation_jitter=formation_jitter)
     out = check_output_dir(out)
     with folder_lock(out):
         cleaned = clean_temp_files(out)
@@ -311,7 +323,8 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
                 print(f"ss2d generate: regenerating game {i}: {w}", file=sys.stderr)
         workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
         cfg_dict = {"left_team": teams[0], "right_team": teams[1], "max_cycles": ident["cycles"],
-                    "communication": ident["communication"]}
+                    "communication": ident["communication"], "permute_roles": bool(permute_roles),
+                    "formation_jitter": float(formation_jitter)}
         tasks = [(i, seed, cfg_dict, str(out)) for i in todo]
         t0 = time.perf_counter()
         bar = tqdm(total=len(todo), desc="games", unit="game", disable=not progress)
