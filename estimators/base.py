@@ -16,7 +16,7 @@ from ss2d_env.core.constants import COUNT_MAX
 
 __all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
            "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
-           "check_online_estimator", "estimator_with_checkpoints", "COUNT_MAX"]
+           "check_online_estimator", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
 
 
 @dataclass
@@ -189,17 +189,42 @@ def online_estimators() -> tuple[str, ...]:
 
 
 def check_online_estimator(name: str, what: str = "estimator") -> None:
-    """Raise ``ValueError`` naming ``what`` unless ``name`` is registered and needs no checkpoint."""
+    """Raise ``ValueError`` naming ``what`` unless ``name`` runs without a checkpoint.
+
+    ``name`` is a registered name (built-in, ``register()``-ed in this process or an entry point)
+    or a ``"module:Class"`` target whose class does not set ``needs_checkpoint = True``.
+    """
+    if isinstance(name, str) and ":" in name:
+        cls = load_target(name)
+        if getattr(cls, "needs_checkpoint", False):
+            raise ValueError(f"{what}: {name!r} needs a trained checkpoint; here only estimators without one "
+                             f"run ({', '.join(online_estimators())} or module:Class)")
+        return
     if name not in online_estimators():
-        raise ValueError(f"{what} must be one of {', '.join(online_estimators())} (no checkpoint needed), "
-                         f"got {name!r}")
+        hint = ""
+        if isinstance(name, str) and name in REGISTRY:
+            hint = " (it needs a trained checkpoint)"
+        elif isinstance(name, str):
+            hint = (" (register() is per process: in subprocess envs and other processes name a plug-in "
+                    "'module:Class' or declare an entry point)")
+        raise ValueError(f"{what} must be one of {', '.join(online_estimators())} or module:Class (no checkpoint "
+                         f"needed), got {name!r}{hint}")
 
 
-def _load(target: str) -> type:
-    module, _, attr = target.partition(":")
-    if not attr:
+def load_target(target: str) -> type:
+    """The class of a ``"module:Class"`` target; one ``ValueError`` line if it cannot be imported."""
+    module, _, attr = str(target).partition(":")
+    if not module or not attr:
         raise ValueError(f"estimator target must look like 'module:Class', got {target!r}")
-    return getattr(importlib.import_module(module), attr)
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        raise ValueError(f"estimator {target!r}: cannot import module {module!r} ({exc}); make it importable: "
+                         "pip install -e your package, or run with PYTHONPATH=<the folder that holds it>") from None
+    try:
+        return getattr(mod, attr)
+    except AttributeError:
+        raise ValueError(f"estimator {target!r}: module {module!r} has no attribute {attr!r}") from None
 
 
 def make_estimator(name: str | type, **kwargs: Any) -> Estimator:
@@ -208,10 +233,11 @@ def make_estimator(name: str | type, **kwargs: Any) -> Estimator:
         return name(**kwargs)
     _load_entry_points()
     if name in REGISTRY:
-        return _load(REGISTRY[name].target)(**kwargs)
+        return load_target(REGISTRY[name].target)(**kwargs)
     if isinstance(name, str) and ":" in name:
-        return _load(name)(**kwargs)
-    raise ValueError(f"unknown estimator {name!r}; known: {', '.join(sorted(REGISTRY))}")
+        return load_target(name)(**kwargs)
+    raise ValueError(f"unknown estimator {name!r}; known: {', '.join(sorted(REGISTRY))} or module:Class "
+                     "(register() is per process: in subprocesses name a plug-in 'module:Class')")
 
 
 def estimator_with_checkpoints(name: str, checkpoint_dir: str | None = None) -> Estimator:

@@ -150,10 +150,11 @@ def test_sigint_does_not_wait_for_the_running_games(tmp_path):
 
 def test_a_second_concurrent_run_is_refused(tmp_path):
     out = tmp_path / "out"
-    first = _popen(out, "--games", "40", "--cycles", "300", "--workers", "1")
+    # long enough that the first run still holds the folder while the second starts (killed below)
+    first = _popen(out, "--games", "40", "--cycles", "3000", "--workers", "1")
     try:
         _wait(lambda: (out / "dataset.json").exists())
-        second = _run(out, "--games", "40", "--cycles", "300", "--workers", "1")
+        second = _run(out, "--games", "40", "--cycles", "3000", "--workers", "1")
         assert second.returncode == 2
         err = second.stderr.strip().splitlines()
         assert len(err) == 1 and str(out) in err[0] and f"pid {first.pid}" in err[0]

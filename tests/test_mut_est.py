@@ -216,7 +216,8 @@ def test_make_estimator_by_name_string_and_class(registry):
     est = base.make_estimator("tests.test_mut_est:_Learned", a=1)
     assert est.kw == {"a": 1}
     with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, helios, joint, "
-                                         r"kalman, last_seen, lstm$"):
+                                         r"kalman, last_seen, lstm or module:Class \(register\(\) is per process: in "
+                                         r"subprocesses name a plug-in 'module:Class'\)$"):
         base.make_estimator("oracle")
     with pytest.raises(ValueError, match="^unknown estimator 3; known: "):
         base.make_estimator(3)
@@ -227,8 +228,9 @@ def test_make_estimator_by_name_string_and_class(registry):
 
 def test_check_online_estimator_message(registry):
     base.check_online_estimator("kalman")
-    with pytest.raises(ValueError, match=r"^policy must be one of last_seen, helios, kalman, cyrus2024 \(no "
-                                         r"checkpoint needed\), got 'dnn'$"):
+    with pytest.raises(ValueError, match=r"^policy must be one of last_seen, helios, kalman, cyrus2024 or "
+                                         r"module:Class \(no checkpoint needed\), got 'dnn' \(it needs a trained "
+                                         r"checkpoint\)$"):
         base.check_online_estimator("dnn", "policy")
     with pytest.raises(ValueError, match=r"^estimator must be one of"):
         base.check_online_estimator("nope")

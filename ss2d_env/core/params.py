@@ -310,12 +310,17 @@ def load_server_conf(path: str | os.PathLike[str]) -> dict[str, tuple[int, str]]
 def coerce_config(cls: type, data: Any, **overrides: Any) -> Any:
     """Return ``cls`` from an instance, a Mapping (e.g. a spec-JSON dict) or None, plus overrides.
 
-    Unknown keys raise ``ValueError`` listing the known ones; nested dataclass fields given
-    as Mappings are coerced recursively (so ``EnvSpec.to_json`` round trips work).
+    A partial config changes only the fields it names: a nested dataclass field given as a
+    Mapping (``match={"communication": False}``) is merged onto that field's value (the
+    instance's, else the field's default), recursively, so the other fields keep their defaults.
+    The same field given twice with different values (in the Mapping ``data`` and as a keyword)
+    is an error naming both; keywords on an instance replace its fields (``dataclasses.replace``).
+    Unknown keys raise ``ValueError`` listing the known ones.
     """
+    from_instance = isinstance(data, cls)
     if data is None:
         base: dict[str, Any] = {}
-    elif isinstance(data, cls):
+    elif from_instance:
         if not overrides:
             return data
         base = {f.name: getattr(data, f.name) for f in fields(cls)}
@@ -323,19 +328,49 @@ def coerce_config(cls: type, data: Any, **overrides: Any) -> Any:
         base = dict(data)
     else:
         raise TypeError(f"{cls.__name__}: expected {cls.__name__}, a Mapping or None, got {type(data).__name__}")
-    base.update(overrides)
     known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(base) - set(known))
+    unknown = sorted((set(base) | set(overrides)) - set(known))
     if unknown:
         raise ValueError(f"{cls.__name__}: unknown config keys {unknown}; known keys: {sorted(known)}")
-    for name, value in list(base.items()):
-        ftype = known[name].type
-        target = _dataclass_type(ftype)
+    if not from_instance:
+        for name, value in overrides.items():
+            if name in base:
+                _check_no_conflict(f"{cls.__name__}.{name}", base[name], value)
+    merged = dict(base)
+    for name, value in overrides.items():
+        old = merged.get(name)
+        merged[name] = {**old, **value} if isinstance(old, Mapping) and isinstance(value, Mapping) else value
+    for name, value in list(merged.items()):
+        target = _dataclass_type(known[name].type)
         if target is not None and isinstance(value, Mapping):
-            base[name] = coerce_config(target, value)
+            start = getattr(data, name) if from_instance else _field_default(known[name])
+            if not isinstance(start, target):
+                start = None
+            merged[name] = coerce_config(target, start, **value) if start is not None else coerce_config(target, value)
         elif isinstance(value, list) and isinstance(known[name].default, tuple):
-            base[name] = tuple(value)
-    return cls(**base)
+            merged[name] = tuple(value)
+    return cls(**merged)
+
+
+def _field_default(f: dataclasses.Field) -> Any:
+    """A dataclass field's default value (None if it has none)."""
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        return f.default_factory()  # type: ignore[misc]
+    return None
+
+
+def _check_no_conflict(where: str, a: Any, b: Any) -> None:
+    """Refuse one field given two different values (recursing into Mappings: disjoint keys merge)."""
+    if isinstance(a, Mapping) and isinstance(b, Mapping):
+        for key in set(a) & set(b):
+            _check_no_conflict(f"{where}.{key}", a[key], b[key])
+        return
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        a, b = tuple(a), tuple(b)
+    if isinstance(a, Mapping) or isinstance(b, Mapping) or a != b:
+        raise ValueError(f"{where} is given twice: {a!r} in the config and {b!r} as a keyword; give it once")
 
 
 def _dataclass_type(ftype: Any) -> type | None:

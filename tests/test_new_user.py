@@ -1,0 +1,136 @@
+"""What a new user hits (issue 22): each test failed on main before its fix."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+
+import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
+from ss2d_env.core.match import MatchConfig
+from ss2d_env.core.params import ServerParams
+from ss2d_env.envs.common import EnvConfig
+from ss2d_env.envs.parallel_env import SS2DVisionParallelEnv
+
+
+# ---------------------------------------------------------------- 1. partial overrides keep the defaults
+
+def test_a_partial_match_override_keeps_the_episode_length():
+    env = gym.make("SS2DVision-v0", match={"communication": False})
+    cfg = env.unwrapped.config
+    assert cfg.match.max_cycles == 3000 and cfg.match.communication is False
+    env.close()
+
+
+def test_a_config_and_a_keyword_merge_when_they_name_different_fields():
+    cfg = EnvConfig.coerce({"match": {"max_cycles": 500}}, match={"communication": False})
+    assert cfg.match.max_cycles == 500 and cfg.match.communication is False
+    assert cfg.match.left_team == "possession"  # an untouched default
+
+
+def test_the_same_field_given_twice_is_an_error_naming_both():
+    with pytest.raises(ValueError, match=r"EnvConfig\.match\.max_cycles is given twice: 500 .* 100"):
+        EnvConfig.coerce({"match": {"max_cycles": 500}}, match={"max_cycles": 100})
+    with pytest.raises(ValueError, match=r"EnvConfig\.agent is given twice"):
+        EnvConfig.coerce({"agent": "left_9"}, agent="left_10")
+    # the same value twice is not a conflict
+    assert EnvConfig.coerce({"agent": "left_10"}, agent="left_10").agent == "left_10"
+
+
+def test_the_parallel_env_merges_too():
+    env = SS2DVisionParallelEnv(match={"communication": False})
+    assert env.config.match.max_cycles == 3000 and env.config.match.communication is False
+
+
+def test_nested_params_merge_onto_the_defaults():
+    m = MatchConfig.coerce({"params": {"ball_decay": 0.9}})
+    assert m.params.ball_decay == 0.9 and m.params.player_decay == ServerParams().player_decay
+    cfg = EnvConfig.coerce(None, match={"params": {"ball_decay": 0.9}})
+    assert cfg.match.max_cycles == 3000 and cfg.match.params.ball_decay == 0.9
+
+
+def test_keywords_on_an_instance_replace_its_fields():
+    base = EnvConfig.coerce(None, match={"max_cycles": 200})
+    cfg = EnvConfig.coerce(base, match={"communication": False})
+    assert cfg.match.max_cycles == 200 and cfg.match.communication is False
+
+
+# ---------------------------------------------------------------- 2, 3. plug-ins by module:Class everywhere
+
+PLUGIN = '''
+import numpy as np
+from estimators.base import WorldEstimate
+
+
+class Centre:
+    """Believes every object stands on the centre spot."""
+
+    def reset(self, *, params, seed=None):
+        pass
+
+    def update(self, obs):
+        pass
+
+    def predict(self):
+        return WorldEstimate(np.zeros((23, 2)), np.zeros((23, 2)), np.ones(23))
+
+
+class Trained(Centre):
+    needs_checkpoint = True
+'''
+
+
+@pytest.fixture
+def plugin_dir(tmp_path, monkeypatch):
+    (tmp_path / "ss2d_user_plugin.py").write_text(PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield tmp_path
+    import sys
+
+    sys.modules.pop("ss2d_user_plugin", None)
+
+
+def test_a_module_class_estimator_runs_in_a_subprocess_env(plugin_dir):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env("ss2d_env:SS2DVision-v0", n_envs=1, vec_env_cls=SubprocVecEnv,
+                        vec_env_kwargs={"start_method": "spawn"},  # a fresh process: nothing registered there
+                        env_kwargs={"estimator": "ss2d_user_plugin:Centre", "match": {"max_cycles": 20}})
+    try:
+        venv.reset()
+        _, reward, _, _ = venv.step([1])
+        assert reward[0] < 0  # the centre-spot belief is metres off
+    finally:
+        venv.close()
+
+
+def test_an_unregistered_name_says_register_is_per_process():
+    with pytest.raises(ValueError, match="register\\(\\) is per process.*module:Class"):
+        EnvConfig(estimator="frozen")
+
+
+def test_a_learned_module_class_is_refused_where_no_checkpoint_is_given(plugin_dir):
+    with pytest.raises(ValueError, match="needs a trained checkpoint"):
+        EnvConfig(estimator="ss2d_user_plugin:Trained")
+
+
+@pytest.mark.parametrize("argv", [
+    ["benchmark", "--data", ".", "--out", "o", "--estimators", "no_such_pkg.estimators:Frozen"],
+    ["view", "evaluate", "--estimator", "no_such_pkg:Frozen"],
+])
+def test_an_unimportable_plugin_is_one_line_saying_how_to_make_it_importable(argv, capsys):
+    from ss2d_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "cannot import module 'no_such_pkg" in err[-1] and "PYTHONPATH" in err[-1]
+    assert not any("Traceback" in line for line in err)
+
+
+def test_view_evaluate_takes_a_module_class_estimator(plugin_dir, tmp_path, capsys):
+    from ss2d_env.cli import main
+
+    assert main(["view", "evaluate", "--estimator", "ss2d_user_plugin:Centre", "--policy", "normal",
+                 "--episodes", "1", "--cycles", "15", "--out", str(tmp_path / "v")]) == 0
