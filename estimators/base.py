@@ -16,7 +16,7 @@ from ss2d_env.core.constants import COUNT_MAX
 
 __all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
            "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
-           "check_online_estimator", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
+           "check_online_estimator", "check_estimators", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
 
 
 @dataclass
@@ -238,6 +238,15 @@ def make_estimator(name: str | type, **kwargs: Any) -> Estimator:
         return load_target(name)(**kwargs)
     raise ValueError(f"unknown estimator {name!r}; known: {', '.join(sorted(REGISTRY))} or module:Class "
                      "(register() is per process: in subprocesses name a plug-in 'module:Class')")
+
+
+def check_estimators(names, checkpoint_dir: str | None = None) -> dict[str, Estimator]:
+    """Build every named estimator now (its checkpoint loaded and checked): {name: estimator}.
+
+    Commands call it before their first frame, so that a missing or bad checkpoint is one error
+    at once, not after minutes of work.
+    """
+    return {n: estimator_with_checkpoints(n, checkpoint_dir) for n in names}
 
 
 def estimator_with_checkpoints(name: str, checkpoint_dir: str | None = None) -> Estimator:

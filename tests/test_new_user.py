@@ -134,3 +134,32 @@ def test_view_evaluate_takes_a_module_class_estimator(plugin_dir, tmp_path, caps
 
     assert main(["view", "evaluate", "--estimator", "ss2d_user_plugin:Centre", "--policy", "normal",
                  "--episodes", "1", "--cycles", "15", "--out", str(tmp_path / "v")]) == 0
+
+
+# ---------------------------------------------------------------- 4. checkpoints checked before the work
+
+def _no_work(*a, **k):
+    raise AssertionError("the game was read before the checkpoints were checked")
+
+
+@pytest.mark.parametrize("ckpt, message", [(None, "needs --checkpoint-dir"), ("nope", "checkpoint")])
+def test_compare_beliefs_checks_the_checkpoints_before_reading_the_game(monkeypatch, tmp_path, ckpt, message):
+    import ss2d_env.realgames.compare_beliefs as cb
+
+    monkeypatch.setattr(cb, "read_rcg", _no_work)
+    monkeypatch.setattr(cb, "observer_files", _no_work)
+    with pytest.raises((ValueError, FileNotFoundError), match=message):
+        cb.compare_beliefs(tmp_path / "game", ["l_9"], ["dnn"], tmp_path / "out",
+                           checkpoint_dir=None if ckpt is None else str(tmp_path / ckpt))
+
+
+def test_rcg_replay_checks_the_checkpoints_before_converting(monkeypatch, tmp_path):
+    from pathlib import Path
+
+    import ss2d_env.io.rcg as rcg
+    from ss2d_env.realgames.replay import replay_rcg
+
+    monkeypatch.setattr(rcg, "rcg_episodes", _no_work)
+    log = Path(__file__).parent / "data" / "game1_first200.rcg.gz"
+    with pytest.raises((ValueError, FileNotFoundError), match="checkpoint"):
+        replay_rcg(log, ["dnn"], tmp_path / "out", checkpoint_dir=str(tmp_path / "nope"))

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import Observation, estimator_with_checkpoints
+from estimators.base import Observation, check_estimators
 from ss2d_env.core.constants import object_index
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.see_message import SeeBatch
@@ -178,6 +178,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     """
     game_dir, out = Path(game_dir), Path(out)
     check_output_dir(out, [game_dir])
+    ests = check_estimators(estimators, checkpoint_dir)  # every checkpoint loaded before the first frame
     if score_frames is not None and (len(score_frames) != 2 or not 0 <= score_frames[0] < score_frames[1]):
         raise ValueError(f"score_frames must be (first, stop) with 0 <= first < stop, got {score_frames!r}")
     files = observer_files(game_dir, observers, ("see", "belief"))
@@ -194,7 +195,6 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
     for n, f in files.items():
         check_frames(f["see"], sees[n], len(frames), log)
         check_frames(f["belief"], beliefs[n], len(frames), log)
-    ests = {n: estimator_with_checkpoints(n, checkpoint_dir) for n in estimators}
     params = ServerParams()
     cols = {n: [] for n in ("target", "pos_count", "distance", "observer")}
     errors: dict[str, list] = {n: [] for n in ["real_helios", *estimators]}

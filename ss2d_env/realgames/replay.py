@@ -53,6 +53,9 @@ def replay_rcg(game: str | os.PathLike[str], estimators: Sequence[str], out: str
     if not indices:
         raise ValueError("no observers given")
     check_output_dir(out, inputs=[game])
+    from estimators.base import check_estimators
+
+    check_estimators(estimators, checkpoint_dir)  # a bad checkpoint fails now, not after the conversion
     with tempfile.TemporaryDirectory() as tmp:
         for i, ep in enumerate(rcg_episodes(game, hearing=model_heard_logs)):
             write_episode(Path(tmp) / f"game_{i:05d}.npz", ep)
