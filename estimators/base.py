@@ -16,7 +16,7 @@ from ss2d_env.core.constants import COUNT_MAX
 
 __all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
            "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
-           "check_online_estimator", "check_estimators", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
+           "check_online_estimator", "check_estimators", "checked_estimate", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
 
 
 @dataclass
@@ -104,6 +104,26 @@ class WorldEstimate:
     pos: np.ndarray
     vel: np.ndarray
     error: np.ndarray
+
+
+def checked_estimate(estimator, name: str | None = None) -> WorldEstimate:
+    """``estimator.predict()``, its shapes checked: one ``ValueError`` naming the estimator and the shapes.
+
+    Library code calls this rather than ``predict()`` so that a plug-in returning, say, a (22, 2)
+    array is told what it returned and what is expected, not a numpy broadcast error.
+    """
+    who = name or type(estimator).__name__
+    est = estimator.predict()
+    pos = getattr(est, "pos", None)
+    if pos is None:
+        raise ValueError(f"estimator {who!r}: predict() must return a WorldEstimate (pos, vel, error), "
+                         f"got {type(est).__name__}")
+    for field_name in ("pos", "vel"):
+        shape = np.shape(getattr(est, field_name, None))
+        if shape != (23, 2):
+            raise ValueError(f"estimator {who!r}: predict().{field_name} has shape {shape}, expected (23, 2) "
+                             "(ball, left_1..left_11, right_1..right_11; world frame, metres)")
+    return est
 
 
 @runtime_checkable

@@ -367,12 +367,16 @@ def _rcg_stats(args) -> int:
     from pathlib import Path
 
     from .io.rcg import read_rcg
+    from .realgames.game_dir import rcg_path
     from .realgames.game_stats import format_statistics, game_statistics
 
     rows = {}
     for path in args.games:
         p = Path(path)
-        label = p.parent.parent.name if p.parent.name == "raw" else p.name  # gameN/raw/game.rcg.gz -> gameN
+        if p.is_dir():  # a game folder (gameN/raw/game.rcg.gz)
+            label, path = p.name, rcg_path(p)
+        else:
+            label = p.parent.parent.name if p.parent.name == "raw" else p.name  # gameN/raw/game.rcg.gz -> gameN
         for side in ([None] if args.side == "both" else [args.side]):
             name = label if side is None else f"{label} {side}"
             rows[name] = game_statistics(read_rcg(path)[1], side=side)
@@ -673,7 +677,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="diagnostic: the tracker does not hear (only the estimators get the heard fields)")
     p = _command(rsub, "stats", "the statistics of STATS.md (speeds, views, neck, spread, goals) of game logs",
                  _rcg_stats)
-    p.add_argument("games", nargs="+", help="GAME.rcg or .rcg.gz files (real or written by ss2d rcg write)")
+    p.add_argument("games", nargs="+", help="GAME.rcg or .rcg.gz files (real or written by ss2d rcg write) "
+                   "or game folders (gameN/raw/game.rcg.gz)")
     p.add_argument("--side", choices=("both", "l", "r"), default="both", help="both teams, or one")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p = _command(rsub, "hearing-stats", "how much a real world model lives on hearing: heard updates per frame "

@@ -163,3 +163,67 @@ def test_rcg_replay_checks_the_checkpoints_before_converting(monkeypatch, tmp_pa
     log = Path(__file__).parent / "data" / "game1_first200.rcg.gz"
     with pytest.raises((ValueError, FileNotFoundError), match="checkpoint"):
         replay_rcg(log, ["dnn"], tmp_path / "out", checkpoint_dir=str(tmp_path / "nope"))
+
+
+# ---------------------------------------------------------------- 8. names and errors
+
+@pytest.mark.parametrize("agent, index", [("left_9", 9), ("l_9", 9), (9, 9), ("9", 9), ("r_5", 16), (16, 16),
+                                          ("right_5", 16)])
+def test_the_env_takes_every_player_name_the_cli_takes(agent, index):
+    from ss2d_env.envs.common import agent_index
+
+    cfg = EnvConfig(agent=agent)
+    assert agent_index(cfg.agent) == index and cfg.agent == ("left_9" if index == 9 else "right_5")
+    env = gym.make("SS2DVision-v0", agent=agent, match={"max_cycles": 5})
+    env.reset(seed=0)
+    assert env.unwrapped._agent == index
+    env.close()
+
+
+@pytest.mark.parametrize("bad", ["l_12", 0, 23, "left", True, None, 9.5])
+def test_a_bad_agent_is_one_error_naming_the_forms(bad):
+    with pytest.raises(ValueError, match=r"agent must be left_1\.\.right_11, l_1\.\.r_11 or an index 1\.\.22"):
+        EnvConfig(agent=bad)
+
+
+def test_rcg_stats_takes_a_game_folder_and_names_a_folder_without_a_log(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    from ss2d_env.cli import main
+
+    game = tmp_path / "game9"
+    (game / "raw").mkdir(parents=True)
+    shutil.copy(Path(__file__).parent / "data" / "game1_first200.rcg.gz", game / "raw" / "game.rcg.gz")
+    assert main(["rcg", "stats", str(game), "--json"]) == 0
+    import json
+
+    assert list(json.loads(capsys.readouterr().out)) == ["game9"]
+    assert main(["rcg", "stats", str(tmp_path)]) != 0
+    err = capsys.readouterr().err
+    assert "no game log" in err and "Errno 21" not in err
+
+
+class _Short:
+    """A plug-in that forgot the ball: (22, 2) positions."""
+
+    def reset(self, *, params, seed=None):
+        pass
+
+    def update(self, obs):
+        pass
+
+    def predict(self):
+        import numpy as np
+
+        from estimators.base import WorldEstimate
+
+        return WorldEstimate(np.zeros((22, 2)), np.zeros((22, 2)), np.ones(22))
+
+
+def test_a_wrong_shaped_estimate_names_the_estimator_and_the_shape():
+    env = gym.make("SS2DVision-v0", estimator="tests.test_new_user:_Short", match={"max_cycles": 5})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"estimator 'tests.test_new_user:_Short': predict\(\).pos has shape "
+                                         r"\(22, 2\), expected \(23, 2\)"):
+        env.step(1)

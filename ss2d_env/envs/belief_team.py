@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from estimators.base import Observation, check_online_estimator, make_estimator
+from estimators.base import Observation, check_online_estimator, checked_estimate, make_estimator
 
 from ..core.match import DecisionHook
 
@@ -56,7 +56,7 @@ class BeliefPlay(DecisionHook):
         for a in self.agents:
             e = self.est[a]
             e.update(Observation.from_match(match, a))
-            w = e.predict()
+            w = checked_estimate(e, self.estimator)
             # never-seen objects (NaN): the player assumes them at the centre spot, at rest
             self.pos[a], self.vel[a] = np.nan_to_num(w.pos), np.nan_to_num(w.vel)
             self.pos[a, a], self.vel[a, a] = match.field.pos[a], match.field.vel[a]  # its own pose is exact

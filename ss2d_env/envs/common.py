@@ -19,7 +19,7 @@ from ..core.match import Match, MatchConfig
 from ..core.params import coerce_config, register_config_type
 
 __all__ = ["SELF_FEATURES", "OBJECT_FEATURES", "EnvConfig", "observe", "weighted_error",
-           "agent_names", "agent_index", "OBS_SIZE", "obs_bounds", "discrete_nvec", "parse_discrete"]
+           "agent_names", "agent_index", "agent_name", "OBS_SIZE", "obs_bounds", "discrete_nvec", "parse_discrete"]
 
 SELF_FEATURES = ("x", "y", "vx", "vy", "body", "neck", "narrow", "normal", "wide", "saw",
                  "since_see", "stamina", "cycle_frac")
@@ -47,16 +47,21 @@ def agent_names(team: str = "all") -> list[str]:
     return [f"{side}_{i}" for side in sides for i in range(1, 12)]
 
 
-def agent_index(name: str) -> int:
-    """Object index (1..22) of an agent name such as ``left_9``."""
+def agent_index(name: str | int) -> int:
+    """Object index (1..22) of a player named ``left_9``, ``l_9``, ``9`` or the int 9 (as the CLI takes them)."""
+    from ..core.constants import player_index
+
+    if isinstance(name, bool) or not isinstance(name, str | int | np.integer):
+        raise ValueError(f"agent must be left_1..right_11, l_1..r_11 or an index 1..22, got {name!r}")
     try:
-        side, unum = name.split("_")
-        unum_i = int(unum)
-        if side not in ("left", "right") or not 1 <= unum_i <= 11:
-            raise ValueError
+        return player_index(str(int(name)) if not isinstance(name, str) else name)
     except ValueError:
-        raise ValueError(f"agent must be left_1..left_11 or right_1..right_11, got {name!r}") from None
-    return unum_i + (0 if side == "left" else 11)
+        raise ValueError(f"agent must be left_1..right_11, l_1..r_11 or an index 1..22, got {name!r}") from None
+
+
+def agent_name(index: int) -> str:
+    """``left_9`` / ``right_5``: the PettingZoo agent name of object ``index`` (1..22)."""
+    return f"{'left' if index <= 11 else 'right'}_{index - (0 if index <= 11 else 11)}"
 
 
 @register_config_type
@@ -79,7 +84,7 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if isinstance(self.match, dict):
             object.__setattr__(self, "match", MatchConfig.coerce(self.match))
-        agent_index(self.agent)
+        object.__setattr__(self, "agent", agent_name(agent_index(self.agent)))  # l_9, 9 -> left_9
         if self.parallel_agents not in ("all", "left", "right"):
             raise ValueError("EnvConfig.parallel_agents must be 'all', 'left' or 'right', "
                              f"got {self.parallel_agents!r}")
@@ -171,6 +176,7 @@ class BeliefReward:
         from estimators.base import make_estimator
 
         self.agents = agents
+        self.name = name
         self.fast_last_seen = name == "last_seen"
         self.est = {} if self.fast_last_seen else {a: make_estimator(name) for a in agents}
 
@@ -181,14 +187,14 @@ class BeliefReward:
 
     def believed(self, match: Match, agent: int) -> np.ndarray:
         """Update the agent's estimator with this cycle's slots; its positions (23, 2) [m]."""
-        from estimators.base import Observation
+        from estimators.base import Observation, checked_estimate
 
         tr, row = match.tracker, agent - 1
         if self.fast_last_seen:  # the same positions as estimators.last_seen, without the object churn
             return np.where((tr.pos_count[row] < COUNT_MAX)[:, None], tr.pos[row], np.nan)
         e = self.est[agent]
         e.update(Observation.from_match(match, agent))
-        return e.predict().pos
+        return checked_estimate(e, self.name).pos
 
 
 def focus_targets(bins: int) -> np.ndarray:

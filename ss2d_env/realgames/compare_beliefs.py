@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import Observation, check_estimators
+from estimators.base import Observation, check_estimators, checked_estimate
 from ss2d_env.core.constants import object_index
 from ss2d_env.core.params import ServerParams
 from ss2d_env.core.see_message import SeeBatch
@@ -239,7 +239,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             for n, e in ests.items():
                 t1 = time.perf_counter()
                 e.update(obs)
-                preds[n] = e.predict().pos
+                preds[n] = checked_estimate(e, n).pos
                 seconds[n] += time.perf_counter() - t1
             steps += 1
             rows = [b for b in beliefs[name].get(f, []) if b[0] != me]

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from estimators.base import Estimator, Observation
+from estimators.base import Estimator, Observation, checked_estimate
 from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.core.referee import PLAY_MODES
 from ss2d_env.io.episodes import Episode, replay_observations
@@ -102,7 +102,7 @@ def evaluate_episode(episode: Episode, estimators: dict[str, Estimator], observe
             for name, est in estimators.items():
                 t0 = time.perf_counter()
                 est.update(obs)
-                preds[name] = est.predict().pos
+                preds[name] = checked_estimate(est, name).pos
                 rows.seconds[name] = rows.seconds.get(name, 0.0) + time.perf_counter() - t0
             rows.steps += 1
             if a["play_mode"][t] != _PLAY_ON:

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from estimators.base import Observation, make_estimator
+from estimators.base import Observation, checked_estimate, make_estimator
 from ss2d_env.core.constants import COUNT_MAX
 from ss2d_env.core.match import Match, MatchConfig
 from ss2d_env.envs.common import EnvConfig, weighted_error
@@ -61,7 +61,7 @@ def _run(policy, estimator, seed: int, cycles: int, agent: int):
         match.step(view=view, neck=neck_cmd)
         obs = Observation.from_match(match, agent)
         estimator.update(obs)
-        pred = estimator.predict().pos
+        pred = checked_estimate(estimator).pos
         weighted.append(weighted_error(match, agent, pred, reward_cfg))
         widths[int(match.view_width[agent])] += 1
         sel = obs.pos_count < COUNT_MAX
