@@ -31,9 +31,10 @@ class Observation:
     (23, 2) [m/cycle] global, NaN where the message had no velocity (only ball items carry one);
     ``heard_count`` (23,) cycles since the object was last heard of, capped at COUNT_MAX;
     ``heard_from`` (23,) object index (1..22) of the speaker of this cycle's heard position, -1
-    where none; ``heard_pass``: the heard ball came with a pass. The tracker's counts
-    (``pos_count`` ...) do not include hearing: estimators apply their own hear rules
-    (``estimators.helios``: librcsc's).
+    where none; ``heard_pass``: the heard ball came with a pass. The tracker hears the players
+    as librcsc does (``Tracker.hear``: a heard player position replaces a slot last seen 2+
+    cycles ago and sets its ``pos_count`` to 1); the ball's heard rule, and any other use of the
+    heard fields, is the estimators' own (``estimators.helios``: librcsc's).
     """
 
     cycle: int

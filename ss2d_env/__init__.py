@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 __version__ = "0.2.0"
-__all__ = ["parallel_env", "register_envs", "__version__"]
+__all__ = ["parallel_env", "env", "raw_env", "register_envs", "__version__"]
 
 
 def register_envs() -> None:
@@ -57,5 +57,19 @@ elif not any(isinstance(f, _RegisterAfterGymnasium) for f in sys.meta_path):
 def parallel_env(*args, **kwargs):
     """PettingZoo ParallelEnv of all 22 players (see ``ss2d_env.envs.parallel_env``)."""
     from .envs.parallel_env import parallel_env as _make
+
+    return _make(*args, **kwargs)
+
+
+def env(*args, **kwargs):
+    """PettingZoo AEC env (the parallel env through ``parallel_to_aec``; see ``ss2d_env.envs.parallel_env.env``)."""
+    from .envs.parallel_env import env as _make
+
+    return _make(*args, **kwargs)
+
+
+def raw_env(*args, **kwargs):
+    """PettingZoo AEC env without the order-enforcing wrapper (``ss2d_env.envs.parallel_env.raw_env``)."""
+    from .envs.parallel_env import raw_env as _make
 
     return _make(*args, **kwargs)

@@ -227,3 +227,23 @@ def test_a_wrong_shaped_estimate_names_the_estimator_and_the_shape():
     with pytest.raises(ValueError, match=r"estimator 'tests.test_new_user:_Short': predict\(\).pos has shape "
                                          r"\(22, 2\), expected \(23, 2\)"):
         env.step(1)
+
+
+# ---------------------------------------------------------------- 10. missing pieces
+
+def test_make_policy_is_importable_from_the_view_package():
+    from ss2d_env.view import make_policy
+
+    assert make_policy("helios") is not None
+
+
+def test_the_aec_constructors_pass_pettingzoos_api_test():
+    from pettingzoo.test import api_test
+
+    import ss2d_env as pkg
+
+    aec = pkg.env(match={"max_cycles": 3})
+    api_test(aec, num_cycles=3)
+    raw = pkg.raw_env(match={"max_cycles": 3})
+    raw.reset(seed=0)
+    assert raw.agent_selection == "left_1" and len(raw.agents) == 22

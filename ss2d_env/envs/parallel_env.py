@@ -227,3 +227,20 @@ def parallel_env(config: EnvConfig | dict | None = None, render_mode: str | None
                  **overrides: Any) -> SS2DVisionParallelEnv:
     """The PettingZoo ParallelEnv of all 22 players."""
     return SS2DVisionParallelEnv(config, render_mode=render_mode, **overrides)
+
+
+def raw_env(config: EnvConfig | dict | None = None, render_mode: str | None = None, **overrides: Any):
+    """The same game as an AEC env (PettingZoo's ``raw_env``: ``parallel_to_aec_wrapper``, no order check).
+
+    The agents act in turn within a cycle; the cycle is played once the last agent has acted.
+    """
+    from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+
+    return parallel_to_aec_wrapper(parallel_env(config, render_mode=render_mode, **overrides))
+
+
+def env(config: EnvConfig | dict | None = None, render_mode: str | None = None, **overrides: Any):
+    """The AEC env as PettingZoo's ``env()`` constructors give it: :func:`raw_env` with the order check."""
+    from pettingzoo.utils.wrappers import OrderEnforcingWrapper
+
+    return OrderEnforcingWrapper(raw_env(config, render_mode=render_mode, **overrides))

@@ -5,3 +5,7 @@ policies), ``rl/`` (split by concern as SB3's ``common/``), ``evaluate`` (estima
 policy), ``goals`` (goals of a belief team per policy). May import ``core``, ``envs``, ``io``,
 ``estimators`` and ``study``; nothing imports ``view`` but the CLI and experiments.
 """
+
+from .policies import POLICIES, ViewPolicy, make_policy
+
+__all__ = ["POLICIES", "ViewPolicy", "make_policy"]
