@@ -32,6 +32,17 @@ def positive_int(text: str) -> int:
     return value
 
 
+def seed_int(text: str) -> int:
+    """An argparse type: a seed, an integer >= 0 (numpy's seeds are non-negative)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0 (a seed), got {text!r}")
+    return value
+
+
 def positive_float(text: str) -> float:
     """An argparse type: a finite number > 0."""
     try:
@@ -184,7 +195,10 @@ def _fidelity_predict(args) -> int:
 def _fidelity_score(args) -> int:
     from .realgames.sensor_fidelity import format_report, read_records, score_records
 
-    rep = score_records(read_records(args.recorded), seed=args.seed)
+    stats: dict = {}
+    rep = score_records(read_records(args.recorded, stats=stats), seed=args.seed)
+    if not stats["records"]:
+        raise ValueError(f"{args.recorded}: no see records to score (the file is empty or only blank lines)")
     print(json.dumps(rep.as_dict()) if args.json else format_report(rep))
     return 0
 
@@ -541,10 +555,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = _command(fsub, "predict", "write the project's see message for each record", _fidelity_predict)
     p.add_argument("input", help="records (.jsonl or .jsonl.gz, FORMAT.md of the rcssserver data)")
     p.add_argument("output", help="output .jsonl: {id, objects} per record")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random omissions")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of the random omissions")
     p = _command(fsub, "score", "predict and compare with the recorded messages", _fidelity_score)
     p.add_argument("recorded", help="recorded see messages (.jsonl or .jsonl.gz)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random omissions")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of the random omissions")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
     bench = _command(sub, "bench", "speed benchmarks")
@@ -553,7 +567,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cycles", type=positive_int, default=3000, help="cycles of the timed game")
     p.add_argument("--repeats", type=positive_int, default=3,
                    help="timed games with communication (the median is printed)")
-    p.add_argument("--seed", type=int, default=0, help="game seed")
+    p.add_argument("--seed", type=seed_int, default=0, help="game seed")
     p.add_argument("--profile", action="store_true", help="first print where the time of one game goes (cProfile)")
     p.add_argument("--json", action="store_true", help="last line: one JSON object")
     p = _command(bsub, "hearing", "how much simulated world models live on hearing, beside real games",
@@ -562,7 +576,7 @@ def build_parser() -> argparse.ArgumentParser:
                  "observers' shirts, and all field players), beside real belief files with --real.")
     p.add_argument("--games", type=positive_int, default=2, help="simulated games")
     p.add_argument("--cycles", type=positive_int, default=3000, help="cycles per game")
-    p.add_argument("--seed", type=int, default=100, help="seed of the first game")
+    p.add_argument("--seed", type=seed_int, default=100, help="seed of the first game")
     p.add_argument("--real", nargs="*", default=[], metavar="GAME_DIR",
                    help="real game directories with belief_<side>_<unum>.csv.gz (../shared/data/helios_games/game0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -580,7 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--teams", type=_teams, default="possession,pressing",
                    help=f"left,right team styles, of: {styles}, or style:PATH (a style fitted by ss2d style fit)")
     p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
-    p.add_argument("--seed", type=int, default=0, help="seed of game 0 (game i uses a seed derived from it)")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of game 0 (game i uses a seed derived from it)")
     p.add_argument("--cycles", type=positive_int, default=None, help="cycles per game (default: 6000, a full game)")
     p.add_argument("--backend", choices=("process", "ray"), default="process",
                    help="where games run: a local process pool, or Ray (needs the ray extra)")
@@ -601,7 +615,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--batch", type=positive_int, default=256, help="batch size (samples, or sequences for lstm)")
     p.add_argument("--lr", type=positive_float, default=1e-3, help="Adam learning rate")
     p.add_argument("--patience", type=positive_int, default=2, help="epochs without validation gain before stopping")
-    p.add_argument("--seed", type=int, default=0, help="seed of the split, the weights and the batches")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of the split, the weights and the batches")
     p.add_argument("--max-games", type=positive_int, default=None, help="use only the first N games (default: all)")
     p.add_argument("--threads", type=positive_int, default=None, help="torch threads (default: torch's choice)")
     p.add_argument("--observers", type=_players, default=None,
@@ -626,7 +640,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--test-games", type=positive_int, default=2, help="held-out games and unseen-style games (each)")
     p.add_argument("--cycles", type=positive_int, default=3000, help="cycles per game")
     p.add_argument("--epochs", type=positive_int, default=6, help="most training epochs per model")
-    p.add_argument("--seed", type=int, default=0, help="seed of the games, splits and weights")
+    p.add_argument("--seed", type=seed_int, default=0, help="seed of the games, splits and weights")
     p.add_argument("--workers", type=positive_int, default=None, help="processes (default: all cores)")
     _add_no_communication(p)
 
@@ -704,7 +718,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default="narrow,normal,wide,round_robin,random,helios,wide_scan,learned,learned_team",
                    help=f"comma-separated policies, of: {policies}, or a trained .safetensors/.zip")
     p.add_argument("--episodes", type=positive_int, default=3, help="episodes per policy")
-    p.add_argument("--seed", type=int, default=100, help="first episode seed (held out from training seeds)")
+    p.add_argument("--seed", type=seed_int, default=100, help="first episode seed (held out from training seeds)")
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles per episode")
     p.add_argument("--agent", type=_player, default="left_9", help="the looking player, e.g. l_9 or 9")
     p.add_argument("--estimator", type=_online_estimator, default="helios", help=f"estimator whose error is scored, of: {', '.join(_online())} or module:Class")
@@ -715,7 +729,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"conditions of the belief team: true_state and/or view policies, of: {policies}, "
                         "or a trained .safetensors/.zip")
     p.add_argument("--games", type=positive_int, default=4, help="games per condition")
-    p.add_argument("--seed", type=int, default=500, help="first game seed")
+    p.add_argument("--seed", type=seed_int, default=500, help="first game seed")
     p.add_argument("--cycles", type=positive_int, default=6000, help="cycles per game")
     p.add_argument("--style", choices=tuple(STYLES), default="possession", help="scripted style of both teams")
     p.add_argument("--estimator", type=_online_estimator, default="helios",
@@ -760,7 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = _command(sub, "demo", "a short game: score, sensing statistics and a picture", _demo)
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles to play")
-    p.add_argument("--seed", type=int, default=0, help="game seed")
+    p.add_argument("--seed", type=seed_int, default=0, help="game seed")
     p.add_argument("--out", default="out/demo", help="folder for demo.png and stats.json")
     return parser
 

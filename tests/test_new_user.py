@@ -247,3 +247,55 @@ def test_the_aec_constructors_pass_pettingzoos_api_test():
     raw = pkg.raw_env(match={"max_cycles": 3})
     raw.reset(seed=0)
     assert raw.agent_selection == "left_1" and len(raw.agents) == 22
+
+
+# ---------------------------------------------------------------- 11. faults still found
+
+def test_a_resumed_generate_refuses_a_sidecar_of_an_unknown_version_and_leaves_it(tmp_path):
+    import json
+
+    from ss2d_env.study.generate import generate
+
+    out = tmp_path / "d"
+    generate(2, out, teams=("possession", "counter"), cycles=10, workers=1, progress=False)
+    side = out / "game_00001.json"
+    meta = json.loads(side.read_text())
+    side.write_text(json.dumps({**meta, "version": 7}))
+    before = side.read_bytes(), (out / "game_00001.npz").read_bytes()
+    with pytest.raises(ValueError, match=r"game_00001.json: episode version 7, unknown to this ss2d.*refusing"):
+        generate(2, out, teams=("possession", "counter"), cycles=10, workers=1, progress=False)
+    assert (side.read_bytes(), (out / "game_00001.npz").read_bytes()) == before
+
+
+def test_train_refuses_an_output_inside_the_data_folder(tmp_path):
+    from ss2d_env.study.generate import generate
+    from ss2d_env.study.train import train_estimator
+
+    data = tmp_path / "d"
+    generate(1, data, teams=("possession", "counter"), cycles=10, workers=1, progress=False)
+    listing = sorted(p.name for p in data.iterdir())
+    with pytest.raises(ValueError, match="inside the data folder"):
+        train_estimator("dnn", data, data / "ckpt" / "dnn", epochs=1)
+    with pytest.raises(ValueError, match="inside the data folder"):
+        train_estimator("dnn", data, data / "dnn", epochs=1)
+    assert sorted(p.name for p in data.iterdir()) == listing
+
+
+def test_an_empty_fidelity_file_is_an_error(tmp_path, capsys):
+    from ss2d_env.cli import main
+
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("\n\n")
+    assert main(["fidelity", "score", str(empty)]) != 0
+    assert "no see records" in capsys.readouterr().err
+
+
+def test_a_negative_seed_is_named(tmp_path, capsys):
+    from ss2d_env.cli import main
+    from ss2d_env.study.generate import generate
+
+    with pytest.raises(SystemExit):
+        main(["generate", "--games", "1", "--out", str(tmp_path / "d"), "--seed", "-3"])
+    assert "--seed: must be an integer >= 0" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        generate(1, tmp_path / "e", seed=-3, progress=False)

@@ -92,8 +92,8 @@ def generate_from_rcg(folder, out, *, halves: bool = False, parts: int = 1, seed
     if not isinstance(halves, (bool, np.bool_)):
         raise ValueError(f"halves must be True or False, got {halves!r}")
     _positive_int("parts", parts)
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
-        raise ValueError(f"seed must be an integer, got {seed!r}")
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     folder = Path(folder)
     if not folder.is_dir():
         raise FileNotFoundError(f"folder of game logs not found: {folder}")
@@ -194,11 +194,24 @@ def _check_identity(out: Path, ident: dict) -> None:
                              "resume with the same arguments or use another folder")
 
 
+def _refuse_unknown_version(side: Path) -> None:
+    """A sidecar of an episode version this ss2d does not know is another writer's: never overwrite it."""
+    try:
+        meta = json.loads(side.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return  # missing, unreadable or corrupt: a broken game of ours, regenerated
+    ours = isinstance(meta, dict) and meta.get("format") == "ss2d-vision episode"
+    if ours and meta.get("version") != EPISODE_VERSION:
+        raise ValueError(f"{side}: episode version {meta.get('version')!r}, unknown to this ss2d (it writes "
+                         f"{EPISODE_VERSION}); refusing to overwrite it: use another folder or the ss2d that wrote it")
+
+
 def _check_game(out: Path, index: int, ident: dict) -> str | None:
     """Why game ``index`` must be (re)generated: None if it is complete and this run's."""
     path = _game_path(out, index)
     if not path.exists() and not path.with_suffix(".json").exists():
         return "missing"
+    _refuse_unknown_version(path.with_suffix(".json"))
     try:
         meta = check_episode(path)
     except (ValueError, FileNotFoundError) as exc:
@@ -294,8 +307,8 @@ def generate(games: int, out: str | os.PathLike[str], *, teams: tuple[str, str] 
     _positive_int("games", games)
     _positive_int("workers", workers, none_ok=True)
     _positive_int("cycles", cycles, none_ok=True)
-    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool):
-        raise ValueError(f"seed must be an integer, got {seed!r}")
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     if backend not in ("process", "ray"):
         raise ValueError(f"backend must be 'process' or 'ray', got {backend!r}")
     if isinstance(teams, str) or len(teams) != 2:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 from ss2d_env.core.constants import player_index
 from ss2d_env.io.paths import check_output_file
@@ -68,6 +69,9 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
     overrides = parse_model_config(model_config)
     indices = [player_index(o) for o in observers] if observers else list(range(1, 23))
     check_output_file(f"{out}.safetensors", inputs=[data])
+    if Path(data).resolve() in Path(f"{out}.safetensors").resolve().parents:
+        raise ValueError(f"--out {out} is inside the data folder {data}: the checkpoint would change the data set; "
+                         "write it elsewhere")
     require("torch", "torch", what="ss2d train")
     require("safetensors", "torch", what="ss2d train")
     from estimators.learned.models import PAPER_SIZES, ModelConfig
