@@ -168,3 +168,22 @@ def test_the_trust_gate_falls_back_to_the_slot_when_the_model_is_wrong(tmp_path)
         est.update(_obs((0.0, 0.0), k))
     assert np.hypot(*est.predict().pos[16]) < 0.05  # the slot, nearly
     assert est.trust()[0] == 1.0 and est.trust()[5] == 1.0  # untouched players keep the model
+
+
+def test_the_shipped_dnn_is_simulation_only_bounded_and_matches_its_provenance():
+    import hashlib
+    import json
+
+    assert "dnn" in shipped_checkpoints()
+    prov = json.loads((PRETRAINED_DIR / "provenance.json").read_text())
+    sha = hashlib.sha256((PRETRAINED_DIR / "dnn.safetensors").read_bytes()).hexdigest()
+    assert prov["checkpoints"]["dnn"]["sha256"] == sha  # the file is the one the provenance describes
+    assert prov["data"] and sum(d["episodes"] for d in prov["data"]) >= 40  # simulated games (the script refuses
+    styles = {t for d in prov["data"] for t in d["teams"]}                  # --from-rcg data): no real game
+    assert styles == {"style:helios-base", "style:cyrus2dbase"}
+    est = make_estimator("dnn", checkpoint="pretrained")
+    assert est.cfg.reach and est.cfg.residual
+    # a player seen this cycle is kept within the reach bound (2 m per axis)
+    est.reset()
+    est.update(_obs((5.0, -3.0), 0))
+    assert np.all(np.abs(est.predict().pos[16] - (5.0, -3.0)) <= est.cfg.reach_m0 + 1e-6)
