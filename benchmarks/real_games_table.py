@@ -96,7 +96,7 @@ def pooled_range(tables: dict, buckets: list[str], est: str) -> float:
 
 def report(tables: dict, estimators: list[str]) -> str:
     """Markdown: per-game and pooled tables, and the checks."""
-    cols = ["real_helios", "helios", *estimators]
+    cols = ["real_belief", "helios", *estimators]
     lines = []
     for name, t in [*tables.items(), ("pooled", None)]:
         lines.append(f"\n**{name}** (field observers, mean error [m]; ratio to the real belief)\n")
@@ -104,20 +104,20 @@ def report(tables: dict, estimators: list[str]) -> str:
         lines.append("|" + "---|" * (len(cols) + 2))
         rows = pooled(tables) if t is None else {b: {e: (t[b][e]["mean"], t[b][e]["n"]) for e in cols} for b in BUCKETS}
         for b in BUCKETS:
-            real = rows[b]["real_helios"][0]
+            real = rows[b]["real_belief"][0]
             cells = []
             for e in cols:
                 v = rows[b][e][0]
-                cells.append("-" if v is None else f"{v:.2f}" + ("" if e == "real_helios" or not real else
+                cells.append("-" if v is None else f"{v:.2f}" + ("" if e == "real_belief" or not real else
                                                                f" ({v / real:.2f}x)"))
-            lines.append(f"| {b} | {rows[b]['real_helios'][1]} | " + " | ".join(cells) + " |")
+            lines.append(f"| {b} | {rows[b]['real_belief'][1]} | " + " | ".join(cells) + " |")
     hi, lo = ["3", "4", "5", "6-10", ">10"], ["0", "1", "2"]
-    real_hi, helios_lo = pooled_range(tables, hi, "real_helios"), pooled_range(tables, lo, "helios")
+    real_hi, helios_lo = pooled_range(tables, hi, "real_belief"), pooled_range(tables, lo, "helios")
     lines.append("\n**Checks** (pooled over the games)\n")
     for e in estimators:
         r_hi = pooled_range(tables, hi, e) / real_hi
         r_lo = pooled_range(tables, lo, e) / helios_lo
-        worst_hi = max(pooled(tables)[b][e][0] / pooled(tables)[b]["real_helios"][0] for b in hi)
+        worst_hi = max(pooled(tables)[b][e][0] / pooled(tables)[b]["real_belief"][0] for b in hi)
         lines.append(f"- {e}: pos_count >= 3 {r_hi:.2f}x the real belief (worst bucket {worst_hi:.2f}x; target "
                      f"<= 0.8x): {'pass' if r_hi <= 0.8 else 'FAIL'}; pos_count 0-2 {r_lo:.2f}x our helios "
                      f"(target <= 1.05x): {'pass' if r_lo <= 1.05 else 'FAIL'}")

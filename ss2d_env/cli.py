@@ -440,7 +440,8 @@ def _rcg_compare_beliefs(args) -> int:
                         checkpoint_dir=args.checkpoint_dir, score_frames=args.score_frames,
                         hear=None if args.hear == "auto" else args.hear, hear_tracker=not args.sight_only_tracker)
     print(format_summary(s))
-    print(f"wrote {args.out}/summary.json and summary.md (real_helios = the agents' own librcsc belief)")
+    print(f"wrote {args.out}/summary.json and summary.md (real_belief = the observing agent's own world model "
+          "as its log recorded it: librcsc's, for helios-base and Cyrus2DBase players)")
     return 0
 
 

@@ -255,11 +255,11 @@ def test_compare_beliefs_strict_json_with_infinite_estimates(game, tmp_path):
     s = compare_beliefs(game, ["l_9"], [INF, NAN], out, progress=False)
     disk = _strict((out / "summary.json").read_text())
     rows = disk["config"]["rows"]
-    assert rows > 100 and disk["nonfinite_errors"] == {"real_helios": 0, INF: rows, NAN: 0}
+    assert rows > 100 and disk["nonfinite_errors"] == {"real_belief": 0, INF: rows, NAN: 0}
     assert disk["missing_estimates"] == {INF: 0, NAN: rows}
     cell = disk["players"]["pos_count"]["0"]
     assert cell[INF]["mean"] is None and cell[INF]["nonfinite"] == cell[INF]["n"] > 0
-    assert cell[NAN]["mean"] > 0 and cell["real_helios"]["mean"] > 0 and cell[NAN]["nonfinite"] == 0
+    assert cell[NAN]["mean"] > 0 and cell["real_belief"]["mean"] > 0 and cell[NAN]["nonfinite"] == 0
     md = (out / "summary.md").read_text()
     assert f"nan({cell[INF]['n']})" in md and "non-finite errors" in md and "centre-spot" in md
     assert s["nonfinite_errors"] == disk["nonfinite_errors"]

@@ -371,7 +371,7 @@ def test_full_game0_l9_hearing():
     s = compare_beliefs(game, ["l_9"], ["helios"], "/tmp/ss2d_test_full_game0_l9", progress=False)
     assert s["hearing"]["l_9"]["counts"]["decode_rate"] > 0.99
     real = s["players"]["pos_count"]
-    ours = {b: real[b]["helios"]["mean"] / real[b]["real_helios"]["mean"] for b in real}
+    ours = {b: real[b]["helios"]["mean"] / real[b]["real_belief"]["mean"] for b in real}
     # reached (see docs/hear.md): within 1.5x of the real belief at pos_count 1-5
     assert all(ours[b] < 1.5 for b in ("1", "2", "3", "4", "5")), ours
     assert s["agreement"]["helios"]["1"]["within_1m"] > 0.6

@@ -120,9 +120,9 @@ def test_compare_beliefs_cli(tmp_path):
                    timeout=300)
     s = json.loads((out / "summary.json").read_text())
     cell = s["players"]["pos_count"]["0"]
-    assert set(cell) == {"real_helios", "last_seen", "helios", "kalman"}
-    assert cell["real_helios"]["n"] == cell["helios"]["n"] > 100
-    assert 0.0 < cell["real_helios"]["mean"] < 5.0
+    assert set(cell) == {"real_belief", "last_seen", "helios", "kalman"}
+    assert cell["real_belief"]["n"] == cell["helios"]["n"] > 100
+    assert 0.0 < cell["real_belief"]["mean"] < 5.0
     table = s["players"]["pos_count"]
     mean = {b: {k: table[b][k]["mean"] for k in table[b]} for b in ("0", "1", "2", "3", "6-10")}
     # seen this cycle (the real belief's pos_count 0): nothing to dead-reckon, helios = last seen

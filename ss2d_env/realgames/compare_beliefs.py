@@ -5,7 +5,7 @@ really received (``see_<side>_<unum>.csv.gz``) are fed, frame by frame, into our
 from the logged truth) and the estimators; each estimator's error against the truth is scored on
 exactly the rows where the real agent held a belief about a known object (``belief_*.csv.gz``:
 the ball, teammates and opponents with a known number), next to the real belief's own error
-(``real_helios``), bucketed by the real belief's pos_count and the true distance. The real agents
+(``real_belief``), bucketed by the real belief's pos_count and the true distance. The real agents
 also heard teammates' say messages (their pos_count is 1 after a heard position): the real belief
 uses information the sensor alone does not give. With ``hear="recorded"`` (the default where the
 observer has a ``heard_<side>_<unum>.txt.gz`` file) the teammate messages it really heard are
@@ -197,7 +197,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
         check_frames(f["belief"], beliefs[n], len(frames), log)
     params = ServerParams()
     cols = {n: [] for n in ("target", "pos_count", "distance", "observer")}
-    errors: dict[str, list] = {n: [] for n in ["real_helios", *estimators]}
+    errors: dict[str, list] = {n: [] for n in ["real_belief", *estimators]}
     agree: dict[str, list] = {n: [] for n in estimators}
     seconds = dict.fromkeys(estimators, 0.0)
     steps = 0
@@ -253,7 +253,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
             cols["pos_count"].append(np.array([b[3] for b in rows]))
             cols["distance"].append(np.hypot(*(pos[j] - pos[me]).T))
             cols["observer"].append(np.full(len(j), me))
-            errors["real_helios"].append(np.hypot(*(real - pos[j]).T))
+            errors["real_belief"].append(np.hypot(*(real - pos[j]).T))
             for n in estimators:
                 errors[n].append(position_errors(preds[n][j], pos[j]))
                 missing[n] += missing_rows(preds[n][j])
@@ -272,7 +272,7 @@ def compare_beliefs(game_dir, observers: list[str], estimators: list[str], out, 
                 "distance": bucket_table(a["distance"][sel], errs, DIST_BUCKETS)}
 
     summary = {"players": part(a["target"] > 0), "ball": part(a["target"] == 0),
-               "speed_ms": {"real_helios": 0.0, **{n: seconds[n] / max(steps, 1) * 1e3 for n in estimators}}}
+               "speed_ms": {"real_belief": 0.0, **{n: seconds[n] / max(steps, 1) * 1e3 for n in estimators}}}
     pl = a["target"] > 0
     summary["agreement"] = agreement_table(a["pos_count"][pl], {n: v[pl] for n, v in g.items()})
     summary["agreement_ball"] = agreement_table(a["pos_count"][~pl], {n: v[~pl] for n, v in g.items()})
