@@ -16,11 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
-from estimators.base import REGISTRY, register
 from ss2d_env.realgames.compare_beliefs import compare_beliefs
-
-if "dnn_online" not in REGISTRY:  # the online-adapting dnn (estimators/learned/online.py), not a built-in
-    register("dnn_online", "estimators.learned.online:OnlineDNNEstimator", needs_checkpoint=True)
 from ss2d_env.realgames.game_dir import heard_paths
 
 OBSERVERS = ["l_5", "l_9", "l_10", "r_5", "r_9"]

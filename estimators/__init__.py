@@ -1,4 +1,4 @@
-"""Estimator plug-ins: predict where unseen objects really are (DESIGN.md section 7)."""
+"""Estimator plug-ins: predict where unseen objects really are (docs/estimators.md)."""
 
 from .base import (
     COUNT_MAX,
@@ -14,8 +14,9 @@ from .base import (
     make_estimator,
     online_estimators,
     register,
+    trainable_estimators,
 )
 
 __all__ = ["COUNT_MAX", "ENTRY_POINT_GROUP", "REGISTRY", "Estimator", "EstimatorEntry", "Observation", "WorldEstimate",
            "check_online_estimator", "known_estimators", "learned_estimators", "make_estimator", "online_estimators",
-           "register"]
+           "register", "trainable_estimators"]

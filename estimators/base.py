@@ -16,7 +16,7 @@ from ss2d_env.core.constants import COUNT_MAX
 
 __all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
            "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
-           "check_online_estimator", "check_estimators", "checked_estimate", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
+           "check_online_estimator", "check_estimators", "checked_estimate", "trainable_estimators", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
 
 
 @dataclass
@@ -147,6 +147,7 @@ class EstimatorEntry:
 
     target: str  # "module:Class"
     needs_checkpoint: bool = False  # learned estimators: make_estimator(name, checkpoint=PATH)
+    wraps: str | None = None  # runs another learned estimator's checkpoint (not trained itself): its name
 
 
 ENTRY_POINT_GROUP = "ss2d_vision.estimators"  # third parties: name = "package.module:Class"
@@ -159,6 +160,8 @@ REGISTRY: dict[str, EstimatorEntry] = {
     "dnn": EstimatorEntry("estimators.learned.dnn:DNNEstimator", needs_checkpoint=True),
     "lstm": EstimatorEntry("estimators.learned.lstm:LSTMEstimator", needs_checkpoint=True),
     "joint": EstimatorEntry("estimators.learned.joint:JointEstimator", needs_checkpoint=True),
+    # the dnn adapted during the game from re-sightings (estimators/learned/online.py): the dnn's checkpoint
+    "dnn_online": EstimatorEntry("estimators.learned.online:OnlineDNNEstimator", needs_checkpoint=True, wraps="dnn"),
 }
 _entry_points_loaded = False
 
@@ -201,6 +204,12 @@ def learned_estimators() -> tuple[str, ...]:
     """The registered estimators that need a trained checkpoint (``dnn``, ``lstm``, ``joint`` ...)."""
     _load_entry_points()
     return tuple(n for n, e in REGISTRY.items() if e.needs_checkpoint)
+
+
+def trainable_estimators() -> tuple[str, ...]:
+    """The learned estimators ``ss2d train`` trains (``dnn``, ``lstm``, ``joint``): not the wrappers (``dnn_online``)."""
+    _load_entry_points()
+    return tuple(n for n, e in REGISTRY.items() if e.needs_checkpoint and e.wraps is None)
 
 
 def online_estimators() -> tuple[str, ...]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import tyro
 
-from estimators.base import learned_estimators, online_estimators
+from estimators.base import learned_estimators, online_estimators, trainable_estimators
 from estimators.learned.models import PAPER_SIZES
 from estimators.learned.train import TrainConfig, train
 from ss2d_env.core.constants import player_index
@@ -56,8 +56,8 @@ def main(args: Args) -> None:
     generate(args.test_games, test_dir, cycles=args.cycles, seed=args.seed + 1000)
     generate(args.test_games, unseen_dir, teams=("possession", "counter"), cycles=args.cycles, seed=args.seed + 2000)
     # 2. train the learned estimators
-    learned = learned_estimators()  # dnn, lstm, joint (+ any registered through entry points)
-    for kind in learned:
+    learned = learned_estimators()  # dnn, lstm, joint, dnn_online (+ any registered through entry points)
+    for kind in trainable_estimators():  # dnn_online runs the dnn's checkpoint
         model = dict(PAPER_SIZES.get(kind, {})) if args.paper_size else {}
         train(TrainConfig(estimator=kind, data=str(train_dir), out=str(run / "ckpt" / kind), epochs=args.epochs,
                           seed=args.seed, model=model, device=args.device, sample_every=4 if kind == "joint" else 1))

@@ -606,10 +606,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="style randomisation: one N(0, M^2) offset [m] per field player and axis, per game")
     _add_no_communication(p)
 
-    from estimators.base import learned_estimators
+    from estimators.base import trainable_estimators
 
-    p = _command(sub, "train", f"train a learned estimator ({', '.join(learned_estimators())}) on episodes", _train)
-    p.add_argument("--estimator", required=True, choices=learned_estimators(), help="which model to train")
+    p = _command(sub, "train", f"train a learned estimator ({', '.join(trainable_estimators())}) on episodes", _train)
+    p.add_argument("--estimator", required=True, choices=trainable_estimators(), help="which model to train")
     p.add_argument("--data", required=True, help="folder of episodes (ss2d generate)")
     p.add_argument("--out", required=True, help="checkpoint path prefix (writes .safetensors, .json, .log.csv)")
     p.add_argument("--epochs", type=positive_int, default=8, help="most epochs (early stopping may end sooner)")

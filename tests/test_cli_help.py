@@ -72,14 +72,14 @@ def _help(*path):
 
 
 def test_help_lists_the_registered_names():
-    from estimators.base import known_estimators, learned_estimators, online_estimators
+    from estimators.base import known_estimators, online_estimators, trainable_estimators
     from ss2d_env.core.teams.scripted import STYLES
     from ss2d_env.view.policies import POLICIES
 
     for name in known_estimators():
         assert name in _help("benchmark") and name in _help("rcg", "replay")
-    assert "{" + ",".join(learned_estimators()) + "}" in _help("train")
-    assert "{" + ",".join(online_estimators()) + "}" in _help("view", "evaluate")
+    assert "{" + ",".join(trainable_estimators()) + "}" in _help("train")
+    assert ", ".join(online_estimators()) + " or module:Class" in " ".join(_help("view", "evaluate").split())
     for style in STYLES:
         assert style in _help("generate") and style in _help("view", "goals")
     for policy in POLICIES:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from estimators import REGISTRY, learned_estimators, make_estimator
+from estimators.base import trainable_estimators
 from ss2d_env.core.match import MatchConfig
 from ss2d_env.io.episodes import read_episode
 from ss2d_env.study.evaluate import observations
@@ -29,7 +30,7 @@ def tiny(tmp_path_factory):
     ck = root / "ck"
     small = {"dnn": {"hidden": [32]}, "lstm": {"lstm_hidden": 16, "dense": 16},
              "joint": {"d_model": 16, "heads": 2, "layers": 1}}
-    for kind in LEARNED:
+    for kind in trainable_estimators():  # dnn_online runs the dnn's checkpoint (ck/dnn beside ck/dnn_online)
         train(TrainConfig(estimator=kind, data=str(data), out=str(ck / kind), epochs=1, observers=[9, 20],
                           chunk=16, model=small[kind]), progress=False)
     return data, ck
@@ -92,7 +93,7 @@ def test_all_unseen_frame():
         assert tuple(p.pos[9]) == (-10.0, 5.0) and p.error[9] < 0.01
 
 
-@pytest.mark.parametrize("kind", LEARNED)
+@pytest.mark.parametrize("kind", trainable_estimators())
 def test_checkpoint_reloads_bit_identically(kind, tiny):
     from estimators.learned.checkpoint import load_checkpoint, save_checkpoint
 

@@ -180,8 +180,10 @@ def test_register_validates_the_name_and_is_idempotent(registry):
 
 
 def test_builtin_lists(registry):
-    assert base.known_estimators() == ["cyrus2024", "dnn", "helios", "joint", "kalman", "last_seen", "lstm"]
-    assert base.learned_estimators() == ("dnn", "lstm", "joint")
+    assert base.known_estimators() == ["cyrus2024", "dnn", "dnn_online", "helios", "joint", "kalman", "last_seen",
+                                       "lstm"]
+    assert base.learned_estimators() == ("dnn", "lstm", "joint", "dnn_online")
+    assert base.trainable_estimators() == ("dnn", "lstm", "joint")
     assert base.online_estimators() == ("last_seen", "helios", "kalman", "cyrus2024")
     assert registry.calls == ["ss2d_vision.estimators"]  # once, cached afterwards
 
@@ -215,7 +217,7 @@ def test_make_estimator_by_name_string_and_class(registry):
     assert isinstance(est, _Learned) and est.kw == {"checkpoint": "c"}
     est = base.make_estimator("tests.test_mut_est:_Learned", a=1)
     assert est.kw == {"a": 1}
-    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, helios, joint, "
+    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, dnn_online, helios, joint, "
                                          r"kalman, last_seen, lstm or module:Class \(register\(\) is per process: in "
                                          r"subprocesses name a plug-in 'module:Class'\)$"):
         base.make_estimator("oracle")

@@ -14,8 +14,10 @@ re-sighting the distance of the sighting to the model's estimate and to the slot
 is ``slot + g (model + bias - slot)`` with ``g = min(1, (e_slot / e_model)^4)``: 1 while the model
 does at least as well as the slot, falling fast when it does worse (1.2x: 0.48, 2x: 0.06).
 
-It wraps the ``dnn`` checkpoint: ``make_estimator("dnn_online", checkpoint=PATH_OR_PRETRAINED)``; with
-``--checkpoint-dir DIR`` it reads ``DIR/dnn_online`` if there is one, else ``DIR/dnn``.
+A built-in name (``--estimators dnn_online``) that wraps the ``dnn`` checkpoint (it is not trained
+itself: ``trainable_estimators()`` leaves it out): ``make_estimator("dnn_online",
+checkpoint=PATH_OR_PRETRAINED)``; with ``--checkpoint-dir DIR`` it reads ``DIR/dnn_online`` if there
+is one, else ``DIR/dnn``; ``--checkpoint-dir pretrained`` runs the shipped dnn.
 """
 
 from __future__ import annotations

@@ -43,7 +43,7 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
     """Train one learned estimator on a folder of episodes; write ``out.safetensors`` + ``.json`` + ``.log.csv``.
 
     Args:
-        estimator: a learned estimator's name (``estimators.base.learned_estimators()``).
+        estimator: a trainable estimator's name (``estimators.base.trainable_estimators()``).
         data: folder of episodes (``ss2d generate``).
         out: checkpoint path prefix (``out.safetensors`` must be writable, not a folder, not ``data``).
         epochs, batch, patience: >= 1; ``lr`` > 0 and finite (Adam's learning rate).
@@ -60,18 +60,15 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
     Returns:
         The training summary of :func:`estimators.learned.train.train` (best validation error [m], ...).
     """
-    from estimators.base import learned_estimators
+    from estimators.base import trainable_estimators
 
-    if estimator not in learned_estimators():
-        raise ValueError(f"--estimator must be one of {', '.join(learned_estimators())}, got {estimator!r}")
+    if estimator not in trainable_estimators():
+        raise ValueError(f"--estimator must be one of {', '.join(trainable_estimators())}, got {estimator!r}")
     if not os.path.isdir(data):
         raise FileNotFoundError(f"data folder not found: {data}")
     overrides = parse_model_config(model_config)
     indices = [player_index(o) for o in observers] if observers else list(range(1, 23))
     check_output_file(f"{out}.safetensors", inputs=[data])
-    if Path(data).resolve() in Path(f"{out}.safetensors").resolve().parents:
-        raise ValueError(f"--out {out} is inside the data folder {data}: the checkpoint would change the data set; "
-                         "write it elsewhere")
     require("torch", "torch", what="ss2d train")
     require("safetensors", "torch", what="ss2d train")
     from estimators.learned.models import PAPER_SIZES, ModelConfig
@@ -86,6 +83,9 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
     cfg = TrainConfig(estimator=estimator, data=str(data), out=str(out), epochs=epochs, batch=batch, lr=float(lr),
                       patience=patience, seed=seed, max_games=max_games, threads=threads, observers=indices,
                       model=model, device=device)
+    if Path(data).resolve() in Path(f"{out}.safetensors").resolve().parents:
+        raise ValueError(f"--out {out} is inside the data folder {data}: the checkpoint would change the data set; "
+                         "write it elsewhere")
     return train(cfg, progress=progress)
 
 
