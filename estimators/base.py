@@ -16,7 +16,8 @@ from ss2d_env.core.constants import COUNT_MAX
 
 __all__ = ["Observation", "WorldEstimate", "Estimator", "EstimatorEntry", "REGISTRY", "ENTRY_POINT_GROUP",
            "make_estimator", "register", "known_estimators", "learned_estimators", "online_estimators",
-           "check_online_estimator", "check_estimators", "checked_estimate", "trainable_estimators", "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
+           "check_online_estimator", "check_estimators", "checked_estimate", "trainable_estimators",
+           "estimator_with_checkpoints", "load_target", "COUNT_MAX"]
 
 
 @dataclass
@@ -207,7 +208,7 @@ def learned_estimators() -> tuple[str, ...]:
 
 
 def trainable_estimators() -> tuple[str, ...]:
-    """The learned estimators ``ss2d train`` trains (``dnn``, ``lstm``, ``joint``): not the wrappers (``dnn_online``)."""
+    """The learned estimators ``ss2d train`` trains (``dnn``, ``lstm``, ``joint``), not wrappers (``dnn_online``)."""
     _load_entry_points()
     return tuple(n for n, e in REGISTRY.items() if e.needs_checkpoint and e.wraps is None)
 

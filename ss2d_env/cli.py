@@ -722,7 +722,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=seed_int, default=100, help="first episode seed (held out from training seeds)")
     p.add_argument("--cycles", type=positive_int, default=1000, help="cycles per episode")
     p.add_argument("--agent", type=_player, default="left_9", help="the looking player, e.g. l_9 or 9")
-    p.add_argument("--estimator", type=_online_estimator, default="helios", help=f"estimator whose error is scored, of: {', '.join(_online())} or module:Class")
+    p.add_argument("--estimator", type=_online_estimator, default="helios",
+                   help=f"estimator whose error is scored, of: {', '.join(_online())} or module:Class")
     p.add_argument("--out", default=None, help="output folder for summary.json, summary.md, policies.png")
     p = _command(vsub, "goals", "goals of a belief team looking with each policy vs a true-state team", _view_goals)
     p.add_argument("--policy", type=_name_list(_conditions, "condition", _is_policy_file),

@@ -217,9 +217,9 @@ def test_make_estimator_by_name_string_and_class(registry):
     assert isinstance(est, _Learned) and est.kw == {"checkpoint": "c"}
     est = base.make_estimator("tests.test_mut_est:_Learned", a=1)
     assert est.kw == {"a": 1}
-    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, dnn_online, helios, joint, "
-                                         r"kalman, last_seen, lstm or module:Class \(register\(\) is per process: in "
-                                         r"subprocesses name a plug-in 'module:Class'\)$"):
+    with pytest.raises(ValueError, match=r"unknown estimator 'oracle'; known: cyrus2024, dnn, dnn_online, helios, "
+                                         r"joint, kalman, last_seen, lstm or module:Class \(register\(\) is per "
+                                         r"process: in subprocesses name a plug-in 'module:Class'\)$"):
         base.make_estimator("oracle")
     with pytest.raises(ValueError, match="^unknown estimator 3; known: "):
         base.make_estimator(3)

@@ -11,7 +11,6 @@ from ss2d_env.core.params import ServerParams
 from ss2d_env.envs.common import EnvConfig
 from ss2d_env.envs.parallel_env import SS2DVisionParallelEnv
 
-
 # ---------------------------------------------------------------- 1. partial overrides keep the defaults
 
 def test_a_partial_match_override_keeps_the_episode_length():

@@ -78,5 +78,6 @@ def randomise_style(style, rng: np.random.Generator, *, permute_roles: bool, for
         table = _clip_field(f.table[:, perm] + offset[None, :, None, None, :])
         changes["fitted"] = FittedFormation(table, f.x0, f.x1, f.y0, f.y1)
     if len(style.kickoff):
-        changes["kickoff"] = tuple(map(tuple, _kickoff_place(np.asarray(style.kickoff, dtype=np.float64)[perm] + offset)))
+        kickoff = np.asarray(style.kickoff, dtype=np.float64)[perm] + offset
+        changes["kickoff"] = tuple(map(tuple, _kickoff_place(kickoff)))
     return replace(style, **changes)
