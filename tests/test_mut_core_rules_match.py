@@ -54,8 +54,10 @@ def _no_neck():
 
 # ---------------------------------------------------------------- config
 @pytest.mark.parametrize("kw, msg", [
-    ({"left_team": "nope"}, r"^MatchConfig\.left_team: unknown style 'nope'; known \["),
-    ({"right_team": "nope"}, r"^MatchConfig\.right_team: unknown style 'nope'; known \["),
+    ({"left_team": "nope"}, r"^MatchConfig\.left_team: unknown style 'nope'; known possession, pressing, counter "
+                            r"or style:PATH$"),
+    ({"right_team": "nope"}, r"^MatchConfig\.right_team: unknown style 'nope'; known possession, pressing, counter "
+                             r"or style:PATH$"),
     ({"sensor_mode": "exact"}, r"^MatchConfig\.sensor_mode must be one of \('quantize', 'gaussian'\), got 'exact'$"),
     ({"team_names": ("A",)}, r"^MatchConfig\.team_names must be two non-empty strings$"),
     ({"team_names": ("A", "")}, r"^MatchConfig\.team_names must be two non-empty strings$"),
