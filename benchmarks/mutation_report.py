@@ -64,6 +64,8 @@ MODULES = {
                                                              "tests/test_glue_kernels.py"]),
     "collisions": ("ss2d_env/core/collisions.py", ["tests/test_collisions.py"]),
     "looking": ("ss2d_env/core/teams/looking.py", ["tests/test_looking.py"]),
+    "randomise": ("ss2d_env/core/teams/randomise.py", ["tests/test_style_randomise.py"]),
+    "fitted": ("ss2d_env/core/teams/fitted.py", ["tests/test_styles.py"]),
     # core: hearing
     "talk": ("ss2d_env/core/teams/talk.py", ["tests/test_talk.py", "tests/test_match_hearing.py"]),
     "audio": ("ss2d_env/core/audio.py", ["tests/test_audio_channel.py", "tests/test_match_hearing.py"]),
@@ -80,6 +82,7 @@ MODULES = {
     "last_seen": ("estimators/last_seen.py", _EST),
     "helios": ("estimators/helios.py", _EST + ["tests/test_hearing_beliefs.py"]),
     "kalman": ("estimators/kalman.py", _EST),
+    "online": ("estimators/learned/online.py", ["tests/test_learned_reach.py"]),
     # io
     "atomic": ("ss2d_env/io/atomic.py", _IO),
     "lock": ("ss2d_env/io/lock.py", _IO),

@@ -250,7 +250,7 @@ def _train(args) -> int:
     info = train_estimator(args.estimator, args.data, args.out, epochs=args.epochs, batch=args.batch, lr=args.lr,
                            patience=args.patience, seed=args.seed, max_games=args.max_games, threads=args.threads,
                            observers=args.observers, paper_size=args.paper_size, device=args.device,
-                           model_config=args.model_config)
+                           model_config=args.model_config, sample_every=args.sample_every)
     print(format_training(info, args.out))
     return 0
 
@@ -625,6 +625,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="cpu", help="torch device, e.g. cuda")
     p.add_argument("--model-config", default=None,
                    help='JSON object of model-size overrides, e.g. \'{"hidden": [128, 64]}\'')
+    p.add_argument("--sample-every", type=positive_int, default=1, metavar="N",
+                   help="dnn/joint: train on every N-th cycle (cheaper epochs; lstm uses every cycle)")
 
     p = _command(sub, "benchmark", "estimator errors by pos_count and distance, heatmaps, speed", _benchmark)
     p.add_argument("--data", required=True, help="folder of held-out episodes")

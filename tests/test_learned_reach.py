@@ -120,7 +120,7 @@ def _obs(pos_j, count_j, observer=9, j=16):
 def test_online_adaptation_learns_the_error_of_a_resighting_by_hand(tmp_path):
     from estimators.learned.online import OnlineDNNEstimator
 
-    est = OnlineDNNEstimator(_still_model(tmp_path), rate=0.2, min_gap=3, ramp=10)
+    est = OnlineDNNEstimator(_still_model(tmp_path), rate=0.2, min_gap=3, ramp=10, prior_model_error=1.0)
     est.update(_obs((0.0, 0.0), 0))
     for k in range(1, 6):  # unseen 5 cycles: the model keeps (0, 0)
         est.update(_obs((0.0, 0.0), k))
@@ -156,7 +156,7 @@ def test_the_trust_gate_falls_back_to_the_slot_when_the_model_is_wrong(tmp_path)
 
     model = _saturated("dnn", 1.0)  # always the slot + the whole reach on both axes: a wrong model
     save_checkpoint(tmp_path / "dnn", model, model.cfg)
-    est = OnlineDNNEstimator(tmp_path / "dnn", rate=0.2, min_gap=3, ramp=10)
+    est = OnlineDNNEstimator(tmp_path / "dnn", rate=0.2, min_gap=3, ramp=10, prior_model_error=1.0)
     est.update(_obs((0.0, 0.0), 0))
     for k in range(1, 6):
         est.update(_obs((0.0, 0.0), k))
@@ -167,7 +167,25 @@ def test_the_trust_gate_falls_back_to_the_slot_when_the_model_is_wrong(tmp_path)
     for k in range(1, 6):
         est.update(_obs((0.0, 0.0), k))
     assert np.hypot(*est.predict().pos[16]) < 0.05  # the slot, nearly
-    assert est.trust()[0] == 1.0 and est.trust()[5] == 1.0  # untouched players keep the model
+    assert est.trust()[0] == 1.0 and est.trust()[5] == 1.0  # untouched players keep the model (prior 1 m)
+
+
+def test_the_default_prior_distrusts_a_player_until_it_is_re_sighted(tmp_path):
+    from estimators.learned.checkpoint import save_checkpoint
+    from estimators.learned.online import OnlineDNNEstimator
+
+    model = _saturated("dnn", 1.0)
+    save_checkpoint(tmp_path / "dnn", model, model.cfg)
+    est = OnlineDNNEstimator(tmp_path / "dnn")
+    assert est.prior_model_error == 1.5
+    assert est.trust()[16] == pytest.approx((1 / 1.5) ** 4)  # 0.1975
+    est.update(_obs((0.0, 0.0), 0))
+    for k in range(1, 6):
+        est.update(_obs((0.0, 0.0), k))
+    # the slot (0, 0) + 0.1975 x the saturated model's (8, 8) + the bias (none yet)
+    assert est.predict().pos[16] == pytest.approx([8.0 * (1 / 1.5) ** 4] * 2)
+    with pytest.raises(ValueError, match="prior_model_error"):
+        OnlineDNNEstimator(tmp_path / "dnn", prior_model_error=0.0)
 
 
 def test_the_shipped_dnn_is_simulation_only_bounded_and_matches_its_provenance():

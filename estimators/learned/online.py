@@ -10,9 +10,13 @@ added to the model's later estimates of that player, in proportion to how long i
 
 A trust gate guards against a model that does not know the opponents at all: at each
 re-sighting the distance of the sighting to the model's estimate and to the slot's last position
-(what ``last_seen`` says) are averaged per player the same way (both start at 1 m); the estimate
-is ``slot + g (model + bias - slot)`` with ``g = min(1, (e_slot / e_model)^4)``: 1 while the model
-does at least as well as the slot, falling fast when it does worse (1.2x: 0.48, 2x: 0.06).
+(what ``last_seen`` says) are averaged per player the same way (the slot's starts at 1 m, the
+model's at ``prior_model_error`` = 1.5 m: a player the model has not yet been checked on is
+trusted at ``(1 / 1.5)^4`` = 0.20); the estimate is ``slot + g (model + bias - slot)`` with
+``g = min(1, (e_slot / e_model)^4)``: 1 while the model does at least as well as the slot,
+falling fast when it does worse (1.2x: 0.48, 2x: 0.06). With the 1.5 m prior the shipped dnn
+keeps its real-game gain (the same table to 0.01 m as with 1 m) and against a team style it never
+saw it is within 0.003 m of ``last_seen`` at every pos_count (docs/sim2real.md).
 
 A built-in name (``--estimators dnn_online``) that wraps the ``dnn`` checkpoint (it is not trained
 itself: ``trainable_estimators()`` leaves it out): ``make_estimator("dnn_online",
@@ -36,14 +40,17 @@ class OnlineDNNEstimator(DNNEstimator):
     """``dnn`` plus a per-player bias learnt from re-sightings during the game (module docstring)."""
 
     def __init__(self, checkpoint=None, *, threads: int | None = None, rate: float = 0.2, min_gap: int = 3,
-                 ramp: int = 10) -> None:
+                 ramp: int = 10, prior_model_error: float = 1.5) -> None:
         if checkpoint is not None and str(checkpoint) != "pretrained":
             p = Path(checkpoint)
             if p.name == "dnn_online" and not p.with_suffix(".safetensors").exists():
                 checkpoint = p.with_name("dnn")
         if not (0.0 < rate <= 1.0) or min_gap < 1 or ramp < 1:
             raise ValueError(f"need 0 < rate <= 1, min_gap >= 1, ramp >= 1; got {rate}, {min_gap}, {ramp}")
+        if not (np.isfinite(prior_model_error) and prior_model_error > 0):
+            raise ValueError(f"prior_model_error must be a finite number > 0 [m], got {prior_model_error!r}")
         self.rate, self.min_gap, self.ramp = float(rate), int(min_gap), int(ramp)
+        self.prior_model_error = float(prior_model_error)
         super().__init__(checkpoint, threads=threads)
 
     def reset(self, *, params=None, seed: int | None = None) -> None:
@@ -51,7 +58,8 @@ class OnlineDNNEstimator(DNNEstimator):
         super().reset(params=params, seed=seed)
         self.bias = np.zeros((23, 2))
         self.resightings = np.zeros(23, dtype=np.int64)
-        self.err_model = np.ones(23)  # [m] averaged re-sighting errors of the model and of the slot
+        # [m] averaged re-sighting errors of the model and of the slot (the model starts distrusted)
+        self.err_model = np.full(23, self.prior_model_error)
         self.err_slot = np.ones(23)
         self._last_slot: np.ndarray | None = None
         self._last_pos: np.ndarray | None = None

@@ -39,7 +39,7 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
                     epochs: int = 8, batch: int = 256, lr: float = 1e-3, patience: int = 2, seed: int = 0,
                     max_games: int | None = None, threads: int | None = None,
                     observers: Sequence[str | int] | None = None, paper_size: bool = False, device: str = "cpu",
-                    model_config: str | Mapping | None = None, progress: bool = True) -> dict:
+                    model_config: str | Mapping | None = None, progress: bool = True, sample_every: int = 1) -> dict:
     """Train one learned estimator on a folder of episodes; write ``out.safetensors`` + ``.json`` + ``.log.csv``.
 
     Args:
@@ -56,6 +56,7 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
         device: torch device (``cpu``, ``cuda``).
         model_config: JSON object text (or a mapping) of ``ModelConfig`` overrides, applied last.
         progress: show progress bars and per-epoch lines.
+        sample_every: dnn/joint train on every n-th cycle (>= 1; the lstm on every cycle).
 
     Returns:
         The training summary of :func:`estimators.learned.train.train` (best validation error [m], ...).
@@ -82,7 +83,7 @@ def train_estimator(estimator: str, data: str | os.PathLike[str], out: str | os.
         raise ValueError(f"--model-config: {exc}") from None
     cfg = TrainConfig(estimator=estimator, data=str(data), out=str(out), epochs=epochs, batch=batch, lr=float(lr),
                       patience=patience, seed=seed, max_games=max_games, threads=threads, observers=indices,
-                      model=model, device=device)
+                      model=model, device=device, sample_every=sample_every)
     if Path(data).resolve() in Path(f"{out}.safetensors").resolve().parents:
         raise ValueError(f"--out {out} is inside the data folder {data}: the checkpoint would change the data set; "
                          "write it elsewhere")
