@@ -298,3 +298,31 @@ def test_a_negative_seed_is_named(tmp_path, capsys):
     assert "--seed: must be an integer >= 0" in capsys.readouterr().err
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):
         generate(1, tmp_path / "e", seed=-3, progress=False)
+
+
+# ---------------------------------------------------------------- 6. the scorings of one real game
+
+def test_rcg_replay_and_from_rcg_plus_benchmark_score_the_same_rows(tmp_path):
+    """Same sensor draws (seed 0), same hearing model, same rows: the two routes give one table."""
+    import json
+    import shutil
+    from pathlib import Path
+
+    from ss2d_env.realgames.check_hear import model_heard_logs
+    from ss2d_env.realgames.replay import replay_rcg
+    from ss2d_env.study.accuracy import run_benchmark
+    from ss2d_env.study.generate import generate_from_rcg
+
+    data = Path(__file__).parent / "data"
+    game = tmp_path / "game"
+    game.mkdir()
+    shutil.copy(data / "game1_first200.rcg.gz", game / "game.rcg.gz")
+    shutil.copy(data / "game1_first200.rcl.gz", game / "game.rcl.gz")
+    a = replay_rcg(game / "game.rcg.gz", ["last_seen", "helios"], tmp_path / "replay", observers=["l_9"],
+                   min_n=1, progress=False)
+    generate_from_rcg(game, tmp_path / "eps", hearing=model_heard_logs)
+    b = run_benchmark(tmp_path / "eps", ["last_seen", "helios"], tmp_path / "bench", observers=[9], min_n=1,
+                      progress=False)
+    assert a["players"]["pos_count"] == b["players"]["pos_count"]
+    assert sum(c["helios"]["n"] for c in a["players"]["pos_count"].values()) > 1000
+    assert json.loads(json.dumps(a["players"])) == json.loads(json.dumps(b["players"]))
