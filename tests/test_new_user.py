@@ -326,3 +326,39 @@ def test_rcg_replay_and_from_rcg_plus_benchmark_score_the_same_rows(tmp_path):
     assert a["players"]["pos_count"] == b["players"]["pos_count"]
     assert sum(c["helios"]["n"] for c in a["players"]["pos_count"].values()) > 1000
     assert json.loads(json.dumps(a["players"])) == json.loads(json.dumps(b["players"]))
+
+
+# ---------------------------------------------------------------- 9. observations for RL
+
+def test_own_frame_mirrors_a_right_agent_and_reorders_the_rows_by_hand():
+    import numpy as np
+
+    from ss2d_env.envs.common import OBS_SIZE, SELF_FEATURES
+    from ss2d_env.envs.own_frame import own_frame
+
+    raw = np.zeros(OBS_SIZE, dtype=np.float32)
+    raw[:5] = (10.5, -6.8, 0.5, 0.2, np.pi / 2)  # self: x, y, vx, vy, body
+    rows = raw[len(SELF_FEATURES):].reshape(23, 11)
+    rows[12] = (21.0, 17.0, 1.5, 0.0, 0.0, 45, 3, 1000, 1, 1, 1)  # right_1, a teammate of right_5
+    rows[1] = (-5.25, 3.4, 0.0, 0.0, 0.0, 2, 2, 2, 0, 1, 1)  # left_1, an opponent
+    out = own_frame(raw, 16)  # right_5
+    assert out[:5] == pytest.approx([-0.2, 0.2, -0.5 / 1.05, -0.2 / 1.05, -0.5], abs=1e-6)
+    o = out[len(SELF_FEATURES):].reshape(23, 11)
+    # teammate right_1 is row 1 now: mirrored, scaled, pos_count clipped at 30, body 0 -> pi -> -pi
+    assert o[1] == pytest.approx([-0.4, -0.5, -0.5, 0.0, -1.0, 1.0, 0.1, 1.0, 1, 1, 1], abs=1e-6)
+    assert o[12] == pytest.approx([0.1, -0.1, 0, 0, -1.0, 2 / 30, 2 / 30, 2 / 30, 0, 1, 1], abs=1e-6)
+    left = own_frame(raw, 9)  # a left agent: no mirror, no reorder, only the scales
+    assert left[len(SELF_FEATURES) + 11] == pytest.approx(-0.1)  # left_1 x = -5.25 / 52.5
+    with pytest.raises(ValueError, match="shape"):
+        own_frame(raw[:10], 9)
+
+
+def test_the_own_frame_wrapper_passes_sb3s_env_checker():
+    from stable_baselines3.common.env_checker import check_env
+
+    from ss2d_env.envs.own_frame import OwnFrameObservation
+
+    env = OwnFrameObservation(gym.make("SS2DVision-v0", agent="r_9", match={"max_cycles": 30}))
+    check_env(env, warn=False)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and abs(obs).max() <= 4.0
