@@ -1,7 +1,9 @@
 """Train stable-baselines3 PPO on ``SS2DVision-v0`` and score it with ``evaluate_policy``.
 
-One player (left_9) learns its view width and neck angle (``neck_bins=5``: ``MultiDiscrete([3, 5])``);
-the reward is minus the weighted error [m] of its beliefs, so higher is better.
+One player (left_9) learns its view width and neck angle (``neck_bins=5``: ``MultiDiscrete([3, 5])``)
+from own-frame, normalised observations (``OwnFrameObservation``); the reward is minus the weighted
+error [m] of its beliefs, so higher is better. The trained policy is scored beside the always-wide
+view (neck straight) on the same held-out games.
 
     python docs/examples/sb3_ppo.py                          # 20 000 cycles, about 2 minutes
     python docs/examples/sb3_ppo.py --timesteps 128 --cycles 64   # smoke run (tests/test_examples.py)
@@ -14,27 +16,45 @@ from __future__ import annotations
 import argparse
 
 import gymnasium as gym
+import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import ss2d_env  # noqa: F401  (registers SS2DVision-v0)
+from ss2d_env.envs.own_frame import OwnFrameObservation
 
 
-def main(timesteps: int, cycles: int, seed: int) -> float:
+class AlwaysWide:
+    """The baseline: wide view (180 deg, a see every 3rd cycle), neck straight (bin 2 of 5: 0 deg)."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        """SB3's predict: the same action for every observation of the batch."""
+        return np.array([[2, 2]] * len(np.atleast_2d(obs))), state
+
+
+def _env(config: dict):
+    return Monitor(OwnFrameObservation(gym.make("SS2DVision-v0", config=config)))
+
+
+def main(timesteps: int, cycles: int, seed: int, progress: bool = True) -> float:
     """Train for ``timesteps`` cycles on episodes of ``cycles`` cycles; the mean evaluation return."""
     torch.set_num_threads(1)  # small MLPs: one thread is fastest
     config = {"match": {"max_cycles": cycles}, "neck_bins": 5}
-    env = Monitor(gym.make("SS2DVision-v0", config=config))
+    env = _env(config)
     n_steps = min(512, timesteps)
     model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=min(64, n_steps), n_epochs=2, gamma=0.95,
                 seed=seed, verbose=0)
-    model.learn(total_timesteps=timesteps)
-    eval_env = Monitor(gym.make("SS2DVision-v0", config=config))
-    eval_env.reset(seed=seed + 10_000)  # held-out games: later resets continue this seed's stream
-    mean, std = evaluate_policy(model, eval_env, n_eval_episodes=2, deterministic=True)
-    print(f"mean_return={mean:.3f} std={std:.3f} cycles_per_episode={cycles}")
+    model.learn(total_timesteps=timesteps, progress_bar=progress)
+    scores = {}
+    for name, policy in (("ppo", model), ("always_wide", AlwaysWide())):
+        eval_env = _env(config)
+        eval_env.reset(seed=seed + 10_000)  # held-out games: later resets continue this seed's stream
+        scores[name] = evaluate_policy(policy, eval_env, n_eval_episodes=2, deterministic=True)
+    (mean, std), (wide, wide_std) = scores["ppo"], scores["always_wide"]
+    print(f"mean_return={mean:.3f} std={std:.3f} always_wide={wide:.3f} std={wide_std:.3f} "
+          f"cycles_per_episode={cycles}")
     return mean
 
 
@@ -43,5 +63,6 @@ if __name__ == "__main__":
     parser.add_argument("--timesteps", type=int, default=20_000, help="training cycles")
     parser.add_argument("--cycles", type=int, default=500, help="cycles per episode")
     parser.add_argument("--seed", type=int, default=0, help="training seed (evaluation: seed + 10000)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     a = parser.parse_args()
-    main(a.timesteps, a.cycles, a.seed)
+    main(a.timesteps, a.cycles, a.seed, progress=not a.no_progress)
