@@ -68,6 +68,30 @@ def test_jitter_is_one_constant_offset_per_player_with_the_asked_spread():
         offsets.append(d[0, 1:, 0, 0])
     sd = np.std(np.concatenate(offsets))
     assert 2.8 < sd < 3.2  # 4000 draws of N(0, 3^2): the sd within 7 %
+    assert abs(np.mean(np.concatenate(offsets))) < 0.2  # centred: 6 standard errors
+
+
+def test_the_formation_the_tables_and_the_kickoff_move_by_the_same_offset():
+    st = _fitted_style()
+    out = randomise_style(st, np.random.default_rng(3), permute_roles=False, formation_jitter=1.0)
+    d = out.fitted.table[0, :, 1, 1] - st.fitted.table[0, :, 1, 1]
+    assert np.abs(d[1:]).max() > 0.05
+    assert np.allclose(np.array(out.formation) - np.array(st.formation), d)
+    moved = np.array(out.kickoff) - np.array(st.kickoff)  # these kick-off places are far from every bound
+    assert np.allclose(moved, d)
+
+
+def test_permuting_alone_draws_only_the_permutation():
+    rng, ref = np.random.default_rng(8), np.random.default_rng(8)
+    randomise_style(_fitted_style(), rng, permute_roles=True, formation_jitter=0.0)
+    role_permutation(ref, True)
+    assert rng.bit_generator.state == ref.bit_generator.state
+
+
+@pytest.mark.parametrize("bad", [-0.5, float("nan"), float("-inf")])
+def test_randomise_style_refuses_a_bad_jitter(bad):
+    with pytest.raises(ValueError, match=r"formation_jitter must be a finite number >= 0 \[m\], got"):
+        randomise_style(_fitted_style(), np.random.default_rng(0), permute_roles=True, formation_jitter=bad)
 
 
 def test_jittered_places_stay_on_the_field_and_kickoffs_in_the_own_half_outside_the_circle():

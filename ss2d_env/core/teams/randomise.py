@@ -51,10 +51,9 @@ def _kickoff_place(xy: np.ndarray) -> np.ndarray:
     """Kick-off places (11, 2) [m, own frame] kept in the own half and outside the centre circle."""
     out = _clip_field(xy)
     out[:, 0] = np.minimum(out[:, 0], -KICKOFF_MARGIN)
-    r = np.hypot(out[:, 0], out[:, 1])
-    inside = (r < CENTRE_CIRCLE) & (r > 0)
+    r = np.hypot(out[:, 0], out[:, 1])  # >= KICKOFF_MARGIN > 0
+    inside = r < CENTRE_CIRCLE
     out[inside] *= (CENTRE_CIRCLE / r[inside])[:, None]
-    out[r == 0] = (-CENTRE_CIRCLE, 0.0)
     return out
 
 
