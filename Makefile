@@ -30,8 +30,9 @@ bench: install
 fidelity: install
 	$(BIN)/ss2d fidelity score ../shared/data/rcssserver/see_public.jsonl.gz
 
-# sim-to-real (docs/sim2real.md; needs ../shared/data; ~25 min on 2 cores): play 84 games with the shipped
-# fitted styles, train the dnn, score it on the real games with compare-beliefs (make ship-pretrained ships it);
+# sim-to-real (docs/sim2real.md; needs ../shared/data; ~65 min on 2 cores): play 84 games with the shipped
+# fitted styles, train the dnn and the joint, score them on the real games with compare-beliefs (make
+# ship-pretrained ships them);
 # make styles refits the two styles from the public real games
 SHARED ?= ../shared/data/helios_games
 SR ?= out/sim2real
@@ -40,7 +41,9 @@ SR_CMD = ss2d generate --games 48 --teams style:helios-base,style:helios-base --
 	ss2d generate --games 12 --teams style:helios-base,style:cyrus2dbase --out $(SR)/hc --seed 2000; \
 	python benchmarks/merge_episodes.py $(SR)/mix $(SR)/hh $(SR)/ch $(SR)/hc; \
 	ss2d train --estimator dnn --data $(SR)/mix --out $(SR)/ck/dnn --observers l_5,l_9,l_10,r_5,r_9,r_10,l_7,r_7 \
-	--epochs 10 --patience 3 --model-config '{\"reach\": true}'
+	--epochs 10 --patience 3 --model-config '{\"reach\": true}'; \
+	ss2d train --estimator joint --data $(SR)/mix --out $(SR)/ck/joint --observers l_5,l_9,l_10,r_5,r_9,r_10,l_7,r_7 \
+	--epochs 8 --patience 3 --sample-every 4 --model-config '{\"reach\": true}'
 .PHONY: sim2real styles ship-pretrained
 styles: install
 	$(BIN)/ss2d style fit $(SHARED)/game0 $(SHARED)/game1 --team helios-base --out ss2d_env/core/data/styles/helios-base.json
@@ -53,11 +56,13 @@ sim2real: install
 	rm -rf $(SR)/mix && $(BIN)/python benchmarks/merge_episodes.py $(SR)/mix $(SR)/hh $(SR)/ch $(SR)/hc
 	$(BIN)/ss2d train --estimator dnn --data $(SR)/mix --out $(SR)/ck/dnn --observers l_5,l_9,l_10,r_5,r_9,r_10,l_7,r_7 \
 		--epochs 10 --patience 3 --model-config '{"reach": true}'
+	$(BIN)/ss2d train --estimator joint --data $(SR)/mix --out $(SR)/ck/joint --observers l_5,l_9,l_10,r_5,r_9,r_10,l_7,r_7 \
+		--epochs 8 --patience 3 --sample-every 4 --model-config '{"reach": true}'
 	$(BIN)/python benchmarks/real_games_table.py --games $(SHARED)/game0 $(SHARED)/game1 $(SHARED)/game7 \
-		--checkpoint-dir $(SR)/ck --estimators dnn,dnn_online --out $(SR)/real
+		--checkpoint-dir $(SR)/ck --estimators dnn,dnn_online,joint --out $(SR)/real
 
 ship-pretrained: install
-	$(BIN)/python benchmarks/ship_pretrained.py $(SR)/ck $(SR)/hh $(SR)/ch $(SR)/hc --names dnn --command "$(SR_CMD)"
+	$(BIN)/python benchmarks/ship_pretrained.py $(SR)/ck $(SR)/hh $(SR)/ch $(SR)/hc --names dnn,joint --command "$(SR_CMD)"
 
 # mutation score per module (slow, outside CI): one module at a time, niced, 1 worker, <= 10 min each
 .PHONY: mutation

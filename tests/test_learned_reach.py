@@ -188,20 +188,23 @@ def test_the_default_prior_distrusts_a_player_until_it_is_re_sighted(tmp_path):
         OnlineDNNEstimator(tmp_path / "dnn", prior_model_error=0.0)
 
 
-def test_the_shipped_dnn_is_simulation_only_bounded_and_matches_its_provenance():
+@pytest.mark.parametrize("kind", ["dnn", "joint"])
+def test_the_shipped_checkpoints_are_simulation_only_bounded_and_match_their_provenance(kind):
     import hashlib
     import json
 
-    assert "dnn" in shipped_checkpoints()
+    assert kind in shipped_checkpoints()
     prov = json.loads((PRETRAINED_DIR / "provenance.json").read_text())
-    sha = hashlib.sha256((PRETRAINED_DIR / "dnn.safetensors").read_bytes()).hexdigest()
-    assert prov["checkpoints"]["dnn"]["sha256"] == sha  # the file is the one the provenance describes
+    sha = hashlib.sha256((PRETRAINED_DIR / f"{kind}.safetensors").read_bytes()).hexdigest()
+    assert prov["checkpoints"][kind]["sha256"] == sha  # the file is the one the provenance describes
+    assert prov["checkpoints"][kind]["train"]["wall_s"] > 0
     assert prov["data"] and sum(d["episodes"] for d in prov["data"]) >= 40  # simulated games (the script refuses
     styles = {t for d in prov["data"] for t in d["teams"]}                  # --from-rcg data): no real game
     assert styles == {"style:helios-base", "style:cyrus2dbase"}
-    est = make_estimator("dnn", checkpoint="pretrained")
+    est = make_estimator(kind, checkpoint="pretrained")
     assert est.cfg.reach and est.cfg.residual
     # a player seen this cycle is kept within the reach bound (2 m per axis)
     est.reset()
-    est.update(_obs((5.0, -3.0), 0))
+    for _ in range(3):
+        est.update(_obs((5.0, -3.0), 0))
     assert np.all(np.abs(est.predict().pos[16] - (5.0, -3.0)) <= est.cfg.reach_m0 + 1e-6)
