@@ -59,7 +59,7 @@ def test_load_server_conf_comments_prefixes_and_equals_in_values(tmp_path):
 
 
 @pytest.mark.parametrize("line", ["ball_decay =", "server::ball_decay = ", " = 3", "server::a::b = 1",
-                                  "bad-name = 1", "just words"])
+                                  "bad-name = 1", "just words", "_ = 1", "__ = 2"])
 def test_load_server_conf_rejects_malformed_lines_naming_file_and_line(tmp_path, line):
     path = _conf(tmp_path, f"ball_size = 0.085\n{line}\n")
     with pytest.raises(ValueError, match=r":2: expected 'name = value', got ") as info:

@@ -362,3 +362,23 @@ def test_the_own_frame_wrapper_passes_sb3s_env_checker():
     check_env(env, warn=False)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs) and abs(obs).max() <= 4.0
+
+
+def test_conflicts_between_a_mapping_and_an_instance_or_a_scalar_are_named():
+    with pytest.raises(ValueError, match=r"EnvConfig\.match is given twice"):
+        EnvConfig.coerce({"match": {"max_cycles": 500}}, match=MatchConfig())
+    with pytest.raises(ValueError, match=r"MatchConfig\.team_names is given twice"):
+        MatchConfig.coerce({"team_names": ["A", "B"]}, team_names=5)
+    # a JSON list and a tuple of the same values are one value
+    assert MatchConfig.coerce({"team_names": ["A", "B"]}, team_names=("A", "B")).team_names == ("A", "B")
+
+
+def test_a_field_default_comes_from_its_factory():
+    import dataclasses
+
+    from ss2d_env.core.params import _field_default
+
+    params = {f.name: f for f in dataclasses.fields(MatchConfig)}["params"]
+    assert params.default is dataclasses.MISSING and isinstance(_field_default(params), ServerParams)
+    agent = {f.name: f for f in dataclasses.fields(EnvConfig)}["agent"]
+    assert _field_default(agent) == "left_9"
