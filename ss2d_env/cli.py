@@ -21,26 +21,25 @@ _LEARNED_POLICIES = ("learned", "learned_team")  # shipped policies that run a t
 _POLICY_FILES = (".safetensors", ".zip")  # trained policy files (ss2d_env.view.rl.policy_file)
 
 
-def positive_int(text: str) -> int:
-    """An argparse type: an integer >= 1."""
+def _int_at_least(text: str, minimum: int, what: str = "") -> int:
+    """``int(text)`` if it is >= ``minimum``, else ``ArgumentTypeError`` naming the bound (and ``what``)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}{what}, got {text!r}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
 
 
 def seed_int(text: str) -> int:
     """An argparse type: a seed, an integer >= 0 (numpy's seeds are non-negative)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0 (a seed), got {text!r}")
-    return value
+    return _int_at_least(text, 0, " (a seed)")
 
 
 def positive_float(text: str) -> float:
