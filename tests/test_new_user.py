@@ -382,3 +382,12 @@ def test_a_field_default_comes_from_its_factory():
     assert params.default is dataclasses.MISSING and isinstance(_field_default(params), ServerParams)
     agent = {f.name: f for f in dataclasses.fields(EnvConfig)}["agent"]
     assert _field_default(agent) == "left_9"
+
+
+def test_own_order_puts_the_observers_team_first():
+    from ss2d_env.core.constants import own_order
+
+    assert own_order(9) == tuple(range(23))
+    right = own_order(16)
+    assert right[:2] == (0, 12) and right[11] == 22 and right[12] == 1 and right[22] == 11
+    assert sorted(right) == list(range(23))

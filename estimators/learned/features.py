@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ss2d_env.core.constants import own_order as _own_order
+
 from ..base import COUNT_MAX, Observation
 
 __all__ = ["N_FEATURES", "SCALE", "own_order", "features", "features_from_replay", "targets_from_truth",
@@ -18,8 +20,8 @@ __all__ = ["N_FEATURES", "SCALE", "own_order", "features", "features_from_replay
 
 N_FEATURES = 8
 SCALE = np.array([52.5, 34.0])  # [m] position normalisation (half pitch)
-_LEFT = np.arange(23)
-_RIGHT = np.r_[0, np.arange(12, 23), np.arange(1, 12)]
+_LEFT = np.asarray(_own_order(1))
+_RIGHT = np.asarray(_own_order(12))
 
 
 def own_order(observer: int) -> np.ndarray:

@@ -5,7 +5,8 @@ Object order everywhere: ball, left_1..left_11, right_1..right_11.
 
 from __future__ import annotations
 
-__all__ = ["N_OBJECTS", "N_PLAYERS", "COUNT_MAX", "object_index", "side_of", "player_index", "player_name"]
+__all__ = ["N_OBJECTS", "N_PLAYERS", "COUNT_MAX", "object_index", "side_of", "player_index", "player_name",
+           "own_order"]
 
 N_OBJECTS = 23  # ball + 22 players
 N_PLAYERS = 11  # per side
@@ -47,3 +48,14 @@ def player_name(index: int) -> str:
     """``l_9`` / ``r_5``: the short name (as in the real games' per-player files) of object ``index`` (1..22)."""
     side = side_of(index)
     return f"{'lr'[side]}_{index - N_PLAYERS * side}"
+
+
+def own_order(observer: int) -> tuple[int, ...]:
+    """The 23 object indices in the own order of ``observer`` (1..22): ball, teammates 1..11, opponents 1..11.
+
+    librcsc's (and CYRUS's) convention: every player sees its own team first. For a left player
+    it is the object order itself; for a right player ``(0, 12..22, 1..11)``.
+    """
+    if observer <= N_PLAYERS:
+        return tuple(range(N_OBJECTS))
+    return (0, *range(1 + N_PLAYERS, N_OBJECTS), *range(1, 1 + N_PLAYERS))

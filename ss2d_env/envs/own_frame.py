@@ -21,14 +21,14 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
+from ..core.constants import own_order
 from .common import OBJECT_FEATURES, OBS_SIZE, SELF_FEATURES
 
 __all__ = ["own_frame", "OwnFrameObservation", "OWN_FRAME_BOUND"]
 
 OWN_FRAME_BOUND = 4.0  # every own-frame entry lies in [-4, 4]
 _NS, _NO = len(SELF_FEATURES), len(OBJECT_FEATURES)
-_LEFT = np.arange(23)
-_RIGHT = np.r_[0, np.arange(12, 23), np.arange(1, 12)]  # ball, right 1..11 (mates), left 1..11
+_RIGHT = np.asarray(own_order(12))  # ball, right 1..11 (mates), left 1..11
 _SELF_SCALE = np.array([52.5, 34.0, 1.05, 1.05, np.pi, np.pi, 1, 1, 1, 1, 3, 1, 1])
 _OBJ_SCALE = np.array([52.5, 34.0, 3.0, 3.0, np.pi, 30.0, 30.0, 30.0, 1, 1, 1])
 
